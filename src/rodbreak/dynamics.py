@@ -1,0 +1,160 @@
+"""Time integration of the damped Kirchhoff equations (paper Eq. 1) for a discrete rod.
+
+Velocity Verlet for vertex positions and edge twist angles; the twist damping 4 b rho I omega_3
+(Eq. 1b; per edge 2 b times its polar inertia times d theta / dt) is integrated exactly in two
+half steps around each Verlet step. Rotary inertia of bending is neglected (Euler-Bernoulli).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import kernels
+from .boundary import Assembled, assemble
+from .material import ParameterError, require_positive
+from .rod import Rod
+
+ENERGY_NAMES = ("kinetic_translational", "kinetic_rotational", "stretch", "bend", "twist")
+
+
+class SimulationError(RuntimeError):
+    """A run produced non-finite or exploded values; the message names the step, time and remedy."""
+
+
+def stable_time_step(rod: Rod) -> float:
+    """Largest stable Verlet step [s]: min over edges of stretch h / c_E, twist h / c_theta, bending h^2 / (2 sqrt(EI / rho A))."""
+    h = float(np.min(rod.rest_lengths[rod.link_on]))
+    mat = rod.material
+    return min(h / mat.axial_wave_speed, h / mat.twist_wave_speed, h * h / (2.0 * mat.bending_constant))
+
+
+def check_time_step(rod: Rod, dt: float) -> float:
+    """Validate dt against the stability limit; ParameterError naming the limit and the remedy."""
+    dt = require_positive("dt", dt, "s")
+    limit = stable_time_step(rod)
+    if dt > limit:
+        h = float(np.min(rod.rest_lengths[rod.link_on]))
+        raise ParameterError(
+            f"dt must be <= {limit:.3g} s, the stability limit for edges of {h * 1e3:.3g} mm "
+            f"(waves cross one edge in that time); got dt = {dt:.3g} s: use a smaller dt or fewer elements")
+    return dt
+
+
+@dataclass
+class DynamicsResult:
+    """Sampled history of a run: times (S,) [s], positions (S, M, 3) [m], twist (S, M-1) [rad],
+    curvature and twist_density (S, M) [1/m, rad/m], energies (S, 5) [J] in ENERGY_NAMES order;
+    the final rod state; dt [s] and n_steps."""
+
+    times: np.ndarray
+    positions: np.ndarray
+    twist: np.ndarray
+    curvature: np.ndarray
+    twist_density: np.ndarray
+    energies: np.ndarray
+    final: Rod
+    dt: float
+    n_steps: int
+
+    def energy(self, name: str) -> np.ndarray:
+        """One energy history (S,) [J] by name (see ENERGY_NAMES), or 'kinetic', 'elastic', 'total'."""
+        groups = {"kinetic": (0, 1), "elastic": (2, 3, 4), "total": (0, 1, 2, 3, 4)}
+        if name in groups:
+            return self.energies[:, list(groups[name])].sum(axis=1)
+        if name not in ENERGY_NAMES:
+            raise ParameterError(f"energy name must be one of {ENERGY_NAMES + tuple(groups)}, got {name!r}")
+        return self.energies[:, ENERGY_NAMES.index(name)]
+
+    @property
+    def total_energy(self) -> np.ndarray:
+        """Kinetic plus elastic energy at each sample (S,) [J]."""
+        return self.energy("total")
+
+
+def _run_arrays(rod: Rod, bc: Assembled) -> tuple:
+    """Arguments of kernels.integrate that describe the rod and its boundary conditions (order matters)."""
+    mat = rod.material
+    stiffness = np.array([mat.stretch_stiffness, mat.bending_stiffness, mat.twist_stiffness])
+    return (rod.positions, rod.velocities, rod.twist, rod.twist_rate, rod.d1, rod.tangents,
+            rod._lengths, rod._kb, rod.reference_twist, rod.link_on, rod.rest_lengths,
+            rod.vertex_mass, rod.link_inertia, stiffness, mat.twist_damping, bc.con_vertex,
+            bc.con_normal, bc.con_speed, rod.frozen_vertex, rod.frozen_link, bc.stage_link,
+            bc.stage_axis, bc.stage_angle, bc.stage_rate, bc.stage_sign)
+
+
+def impose_boundary_velocities(rod: Rod, bc: Assembled) -> None:
+    """Make the rod's velocities consistent with the constraints (in place)."""
+    kernels.apply_constraints(rod.velocities, bc.con_vertex, bc.con_normal, bc.con_speed,
+                              rod.frozen_vertex)
+
+
+def simulate(rod: Rod, boundary=(), *, duration: float | None = None, n_steps: int | None = None,
+             dt: float = 1e-6, sample_interval: float | None = None, t0: float = 0.0,
+             check_every: int = 100) -> DynamicsResult:
+    """Integrate the rod (copied, not changed) under the boundary conditions for duration [s] or
+    n_steps steps of dt [s], sampling every sample_interval [s] (default: about 100 samples)."""
+    dt = check_time_step(rod, dt)
+    if (duration is None) == (n_steps is None):
+        raise ParameterError("give exactly one of duration [s] or n_steps")
+    if n_steps is None:
+        n_steps = int(round(require_positive("duration", duration, "s") / dt))
+    if int(n_steps) != n_steps or n_steps < 1:
+        raise ParameterError(f"n_steps must be an integer >= 1, got {n_steps!r}")
+    n_steps = int(n_steps)
+    if sample_interval is None:
+        sample_every = max(1, n_steps // 100)
+    else:
+        sample_every = max(1, int(round(require_positive("sample_interval", sample_interval, "s") / dt)))
+    if int(check_every) != check_every or check_every < 1:
+        raise ParameterError(f"check_every must be an integer >= 1, got {check_every!r}")
+    state = rod.copy()
+    bc = assemble(state, boundary)
+    impose_boundary_velocities(state, bc)
+    n_samples = n_steps // sample_every + 1
+    m, n_links = state.n_vertices, state.n_links
+    out_t = np.zeros(n_samples)
+    out_x = np.zeros((n_samples, m, 3))
+    out_theta = np.zeros((n_samples, n_links))
+    out_kappa = np.zeros((n_samples, m))
+    out_tw = np.zeros((n_samples, m))
+    out_energy = np.zeros((n_samples, kernels.N_ENERGY))
+    status, step, got = kernels.integrate(
+        *_run_arrays(state, bc), float(t0), dt, n_steps, sample_every, int(check_every),
+        out_t, out_x, out_theta, out_kappa, out_tw, out_energy)
+    if status != kernels.STATUS_OK:
+        what = ("positions became non-finite" if status == kernels.STATUS_NONFINITE
+                else f"an edge strain passed {kernels.MAX_STRAIN:g}")
+        raise SimulationError(
+            f"simulation blew up at step {step} (t = {t0 + step * dt:.6g} s): {what}; reduce dt "
+            f"(now {dt:.3g} s, stability limit {stable_time_step(state):.3g} s) or check the "
+            "boundary conditions and initial state")
+    return DynamicsResult(times=out_t[:got], positions=out_x[:got], twist=out_theta[:got],
+                          curvature=out_kappa[:got], twist_density=out_tw[:got],
+                          energies=out_energy[:got], final=state, dt=dt, n_steps=n_steps)
+
+
+def elastic_state(rod: Rod, boundary=()) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Forces (M, 3) [N], torques (M-1,) [N m] and energies (stretch, bend, twist) [J] of the rod as it is."""
+    bc = assemble(rod, boundary)
+    mat = rod.material
+    stiffness = np.array([mat.stretch_stiffness, mat.bending_stiffness, mat.twist_stiffness])
+    force = np.zeros((rod.n_vertices, 3))
+    torque = np.zeros(rod.n_links)
+    energy = np.zeros(kernels.N_ENERGY)
+    kernels.internal_forces(rod.positions, rod.twist, rod.link_on, rod.tangents, rod._lengths,
+                            rod._kb, rod.reference_twist, rod.d1, rod.rest_lengths, stiffness,
+                            bc.stage_link, bc.stage_axis, bc.stage_angle, force, torque, energy)
+    return force, torque, energy[2:5].copy()
+
+
+def twist_density(rod: Rod, boundary=()) -> np.ndarray:
+    """Twist density at each vertex (M,) [rad/m], including the rotary-stage ends."""
+    bc = assemble(rod, boundary)
+    curvature = np.zeros(rod.n_vertices)
+    density = np.zeros(rod.n_vertices)
+    kernels.joint_measures(rod.link_on, rod._kb, rod.reference_twist, rod.twist, rod.rest_lengths,
+                           rod.d1, rod.tangents, bc.stage_link, bc.stage_axis, bc.stage_angle,
+                           bc.stage_sign, curvature, density)
+    return density

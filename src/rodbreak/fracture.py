@@ -1,0 +1,153 @@
+"""Stress criteria (paper Eqs. 2-5) and the fracture rule; SI units.
+
+Section 1 (this one): effective-stress criteria sigma(kappa, theta') and their inverses,
+the critical curves kappa_c(theta'). Section 2 (below, added separately): the fracture rule.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .material import Material, ParameterError, require_positive
+
+# =======================================================================================
+# Section 1: stress criteria
+#
+# kappa is the curvature of the centre line [1/m] (its magnitude is used), tw = theta' the
+# twist density kappa_3 [rad/m], E Young's and mu the shear modulus [Pa], r the radius [m].
+# The factors are kept exactly as printed in the paper, because sigma_c = 1.9e7 Pa was
+# fitted with the printed Eq. 2:
+#
+#   "paper"     (Eq. 2):  sigma^2 = E^2 r^2 kappa^2 / 4 + mu^2 r^2 tw^2 / 2
+#   "von_mises" (Eq. 4):  sigma^2 = E^2 r^2 kappa^2 / 4 + 3/4 mu^2 r^2 tw^2
+#   "principal" (Eq. 5):  sigma^2 = mu^2 r^2 tw^2 + E^2 r^2 kappa^2
+#                                   + E r^2 kappa sqrt(E^2 kappa^2 + 2 mu^2 tw^2)
+#
+# Notes on the printed factors. At zero twist Eq. 5 gives sigma = sqrt(2) E r kappa, while
+# Eq. 2 gives E r kappa / 2, a ratio 2 sqrt(2) = 2.83, consistent with the paper's fitted
+# sigma_c^P = 5.3e7 Pa against sigma_c = 1.9e7 Pa (ratio 2.79). Eq. 5 is exactly the largest
+# principal stress of the surface stress state (normal s_b, shear t = mu r tw) with
+# s_b = sqrt(2) E r kappa, i.e. with the bending stress sqrt(2) times E r kappa. Likewise the
+# cross-section average (1 / (2 pi r^2)) int tr(S^T S) dA that defines Eq. 2 gives
+# E^2 r^2 kappa^2 / 8 for the bending term (the twist term mu^2 r^2 tw^2 / 2 agrees): the
+# printed bending terms of Eqs. 2 and 4 are twice that. All three printed forms thus share
+# the same bending scale, and rodbreak keeps them as printed.
+# =======================================================================================
+
+#: Criterion names and the integer codes used by compiled loops (stress_by_code).
+CRITERIA: dict[str, int] = {"paper": 0, "von_mises": 1, "principal": 2}
+_NAMES = {code: name for name, code in CRITERIA.items()}
+
+
+@njit(cache=True)
+def stress_paper(kappa: float, tw: float, E: float, mu: float, r: float) -> float:
+    """Effective stress of paper Eq. 2 [Pa] for curvature kappa [1/m] and twist density tw [rad/m]."""
+    a = E * kappa
+    b = mu * tw
+    return r * math.sqrt(0.25 * a * a + 0.5 * b * b)
+
+
+@njit(cache=True)
+def stress_von_mises(kappa: float, tw: float, E: float, mu: float, r: float) -> float:
+    """Cross-section von Mises stress of paper Eq. 4 [Pa] for kappa [1/m] and tw [rad/m]."""
+    a = E * kappa
+    b = mu * tw
+    return r * math.sqrt(0.25 * a * a + 0.75 * b * b)
+
+
+@njit(cache=True)
+def stress_principal(kappa: float, tw: float, E: float, mu: float, r: float) -> float:
+    """Maximum principal stress of paper Eq. 5 as printed [Pa] for kappa [1/m] (magnitude used) and tw [rad/m]."""
+    a = E * abs(kappa)
+    b = mu * tw
+    return r * math.sqrt(b * b + a * a + a * math.sqrt(a * a + 2.0 * b * b))
+
+
+@njit(cache=True)
+def stress_by_code(code: int, kappa: float, tw: float, E: float, mu: float, r: float) -> float:
+    """Effective stress [Pa] of criterion `code` (0 paper, 1 von_mises, 2 principal; see CRITERIA)."""
+    if code == 0:
+        return stress_paper(kappa, tw, E, mu, r)
+    elif code == 1:
+        return stress_von_mises(kappa, tw, E, mu, r)
+    elif code == 2:
+        return stress_principal(kappa, tw, E, mu, r)
+    raise ValueError("criterion code must be 0 (paper), 1 (von_mises) or 2 (principal)")
+
+
+def criterion_code(name: str | int) -> int:
+    """Integer code of a criterion name ('paper', 'von_mises', 'principal'); a valid code passes through."""
+    if isinstance(name, (int, np.integer)) and not isinstance(name, bool) and int(name) in _NAMES:
+        return int(name)
+    if isinstance(name, str) and name in CRITERIA:
+        return CRITERIA[name]
+    raise ParameterError(f"criterion must be one of {list(CRITERIA)} (or a code 0-2), got {name!r}")
+
+
+def _moduli(material: Material) -> tuple[float, float, float]:
+    """(E [Pa], mu [Pa], r [m]) of a material."""
+    return float(material.youngs_modulus), float(material.shear_modulus), float(material.radius)
+
+
+def stress_profile(curvature: np.ndarray, twist_density: np.ndarray, material: Material,
+                   criterion: str = "paper") -> np.ndarray:
+    """Effective stress [Pa] for curvature [1/m] and twist density [rad/m] arrays (broadcast shape)."""
+    code = criterion_code(criterion)
+    E, mu, r = _moduli(material)
+    a = E * np.abs(np.asarray(curvature, dtype=float))
+    b = mu * np.asarray(twist_density, dtype=float)
+    if code == 0:
+        sq = 0.25 * a ** 2 + 0.5 * b ** 2
+    elif code == 1:
+        sq = 0.25 * a ** 2 + 0.75 * b ** 2
+    else:
+        sq = b ** 2 + a ** 2 + a * np.sqrt(a ** 2 + 2.0 * b ** 2)
+    return r * np.sqrt(sq)
+
+
+def _sigma_c(sigma_c: float | None, material: Material) -> float:
+    """sigma_c [Pa], taken from material.critical_stress when None; ParameterError unless > 0."""
+    if sigma_c is None:
+        if material.critical_stress is None:
+            raise ParameterError("sigma_c must be given (> 0 Pa): the material has no critical_stress")
+        sigma_c = material.critical_stress
+    return require_positive("sigma_c", sigma_c, "Pa")
+
+
+def yield_twist_density(sigma_c: float | None, material: Material, criterion: str = "paper") -> float:
+    """Twist density [rad/m] at which pure torsion reaches sigma_c [Pa] (kappa_c = 0)."""
+    code = criterion_code(criterion)
+    sc = _sigma_c(sigma_c, material)
+    _E, mu, r = _moduli(material)
+    factor = (math.sqrt(2.0), 2.0 / math.sqrt(3.0), 1.0)[code]
+    return factor * sc / (mu * r)
+
+
+def critical_curvature(sigma_c: float | None, twist_density: float, material: Material,
+                       criterion: str = "paper") -> float:
+    """Curvature kappa_c [1/m] at which the stress reaches sigma_c [Pa] under uniform twist density [rad/m] (Eq. 3)."""
+    code = criterion_code(criterion)
+    sc = _sigma_c(sigma_c, material)
+    tw = float(twist_density)
+    if not math.isfinite(tw):
+        raise ParameterError(f"twist_density must be finite (rad/m), got {tw!r}")
+    E, mu, r = _moduli(material)
+    tw_yield = yield_twist_density(sc, material, code)
+    if abs(tw) > tw_yield:
+        raise ParameterError(f"twist_density must be in [-{tw_yield:g}, {tw_yield:g}] rad/m for sigma_c={sc:g} Pa "
+                             f"({criterion!r} criterion): twist alone exceeds sigma_c, got {tw!r}")
+    ratio = abs(tw) / tw_yield
+    # sigma_c^2 - (twist-only stress)^2 = sigma_c^2 (1 - ratio)(1 + ratio), without cancellation
+    rest = sc * sc * (1.0 - ratio) * (1.0 + ratio)
+    if code == 2:
+        # Eq. 5 with S = sigma_c^2 / r^2 - mu^2 tw^2 solves to (E kappa)^2 = S^2 / (2 sigma_c^2 / r^2)
+        return rest / (math.sqrt(2.0) * E * r * sc)
+    return 2.0 * math.sqrt(rest) / (E * r)
+
+
+# =======================================================================================
+# Section 2: fracture rule (below)
+# =======================================================================================

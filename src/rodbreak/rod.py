@@ -1,0 +1,190 @@
+"""The discrete rod: vertices, edges, reference and material frames, and pieces after fracture."""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import kernels
+from .material import Material, ParameterError
+
+
+def unit(vector) -> np.ndarray:
+    """The 3-vector scaled to length 1 (ParameterError if it is zero)."""
+    vector = np.asarray(vector, dtype=float).reshape(3)
+    norm = np.linalg.norm(vector)
+    if not np.isfinite(norm) or norm == 0.0:
+        raise ParameterError(f"direction vectors must be finite and non-zero, got {vector.tolist()}")
+    return vector / norm
+
+
+def normal_to(tangent: np.ndarray, hint: np.ndarray) -> np.ndarray:
+    """A unit vector normal to the unit tangent, as close as possible to hint (3,)."""
+    u = hint - np.dot(hint, tangent) * tangent
+    if np.linalg.norm(u) < 1e-8:
+        u = np.cross(tangent, [1.0, 0.0, 0.0])
+        if np.linalg.norm(u) < 1e-8:
+            u = np.cross(tangent, [0.0, 1.0, 0.0])
+    return u / np.linalg.norm(u)
+
+
+@dataclass
+class Rod:
+    """A discrete elastic rod as a struct of arrays (M vertices, M - 1 links), SI units.
+
+    positions, velocities (M, 3) [m, m/s]; twist, twist_rate (M-1,) [rad, rad/s] material-frame
+    angles of the edges against the reference frames d1 (M-1, 3); tangents (M-1, 3);
+    link_on (M-1,) False where a fracture left a gap; rest_lengths (M-1,) [m];
+    reference_twist (M,) [rad]; frozen_vertex (M,), frozen_link (M-1,) for fragments held still.
+    """
+
+    material: Material
+    positions: np.ndarray
+    velocities: np.ndarray
+    twist: np.ndarray
+    twist_rate: np.ndarray
+    d1: np.ndarray
+    tangents: np.ndarray
+    link_on: np.ndarray
+    rest_lengths: np.ndarray
+    reference_twist: np.ndarray
+    frozen_vertex: np.ndarray
+    frozen_link: np.ndarray
+
+    # --- construction -------------------------------------------------------------------
+    @classmethod
+    def straight(cls, material: Material, n_elements: int = 50, direction=(1.0, 0.0, 0.0),
+                 normal=(0.0, 0.0, 1.0), origin=(0.0, 0.0, 0.0)) -> "Rod":
+        """A straight, untwisted rod of material.length along direction, d1 = normal."""
+        n_elements = check_elements(n_elements)
+        direction = unit(direction)
+        s = np.linspace(0.0, material.length, n_elements + 1)
+        positions = np.asarray(origin, float)[None, :] + s[:, None] * direction[None, :]
+        return cls.from_centerline(material, positions, normal=normal)
+
+    @classmethod
+    def from_centerline(cls, material: Material, positions, twist=None,
+                        normal=(0.0, 0.0, 1.0)) -> "Rod":
+        """A rod through the given vertices (M, 3); rest lengths L / (M - 1); frames by space-parallel
+        transport from the first edge, whose d1 is the given normal made orthogonal to it."""
+        positions = np.array(positions, dtype=float)
+        if positions.ndim != 2 or positions.shape[1] != 3:
+            raise ParameterError(f"positions must have shape (M, 3), got {positions.shape}")
+        check_elements(positions.shape[0] - 1)
+        if not np.all(np.isfinite(positions)):
+            raise ParameterError("positions must be finite")
+        n_links = positions.shape[0] - 1
+        edges = np.diff(positions, axis=0)
+        lengths = np.linalg.norm(edges, axis=1)
+        if np.any(lengths <= 0.0):
+            raise ParameterError("positions must not repeat a vertex (zero-length edge)")
+        tangents = edges / lengths[:, None]
+        d1 = np.empty((n_links, 3))
+        d1[0] = normal_to(tangents[0], unit(normal))
+        for j in range(1, n_links):
+            u = np.array(kernels.transport(*d1[j - 1], *tangents[j - 1], *tangents[j]))
+            d1[j] = normal_to(tangents[j], u)
+        twist = np.zeros(n_links) if twist is None else np.array(twist, dtype=float).reshape(n_links)
+        rod = cls(material=material, positions=positions, velocities=np.zeros_like(positions),
+                  twist=twist, twist_rate=np.zeros(n_links), d1=d1, tangents=tangents,
+                  link_on=np.ones(n_links, dtype=np.bool_),
+                  rest_lengths=np.full(n_links, material.length / n_links),
+                  reference_twist=np.zeros(n_links + 1),
+                  frozen_vertex=np.zeros(n_links + 1, dtype=np.bool_),
+                  frozen_link=np.zeros(n_links, dtype=np.bool_))
+        rod.update_frames()
+        return rod
+
+    def copy(self) -> "Rod":
+        """A deep copy (arrays included)."""
+        return copy.deepcopy(self)
+
+    # --- derived geometry ---------------------------------------------------------------
+    @property
+    def n_vertices(self) -> int:
+        """M."""
+        return self.positions.shape[0]
+
+    @property
+    def n_links(self) -> int:
+        """M - 1 (edges and gaps)."""
+        return self.link_on.shape[0]
+
+    @property
+    def n_elements(self) -> int:
+        """Number of material edges."""
+        return int(np.count_nonzero(self.link_on))
+
+    @property
+    def vertex_mass(self) -> np.ndarray:
+        """Lumped mass of each vertex, rho A times half its adjacent rest lengths (M,) [kg]."""
+        half = np.where(self.link_on, 0.5 * self.rest_lengths, 0.0) * self.material.mass_per_length
+        mass = np.zeros(self.n_vertices)
+        mass[:-1] += half
+        mass[1:] += half
+        return mass
+
+    @property
+    def link_inertia(self) -> np.ndarray:
+        """Polar moment of inertia of each edge about its axis, rho J lbar (M-1,) [kg m^2]."""
+        return self.material.density * self.material.polar_moment * self.rest_lengths
+
+    @property
+    def arc_length(self) -> np.ndarray:
+        """Material (rest) arc-length coordinate of each vertex (M,) [m]; both sides of a crack share it."""
+        return np.concatenate(([0.0], np.cumsum(np.where(self.link_on, self.rest_lengths, 0.0))))
+
+    @property
+    def edge_lengths(self) -> np.ndarray:
+        """Current edge lengths (M-1,) [m] (zero for gaps)."""
+        return np.where(self.link_on, np.linalg.norm(np.diff(self.positions, axis=0), axis=1), 0.0)
+
+    def pieces(self) -> list[tuple[int, int]]:
+        """(first vertex, last vertex) of every connected piece, in order along the rod."""
+        out, start = [], 0
+        for j in range(self.n_links):
+            if not self.link_on[j]:
+                out.append((start, j))
+                start = j + 1
+        out.append((start, self.n_vertices - 1))
+        return out
+
+    def piece_lengths(self) -> np.ndarray:
+        """Rest length of every piece (P,) [m]."""
+        s = self.arc_length
+        return np.array([s[b] - s[a] for a, b in self.pieces()])
+
+    # --- frames and measures ------------------------------------------------------------
+    def update_frames(self) -> None:
+        """Recompute tangents, time-parallel-transported d1, curvature binormals and reference twist."""
+        self._kb = np.zeros((self.n_vertices, 3))
+        self._lengths = np.zeros(self.n_links)
+        kernels.update_frames(self.positions, self.link_on, self.tangents, self._lengths, self.d1,
+                              self._kb, self.reference_twist)
+
+    @property
+    def curvature_binormal(self) -> np.ndarray:
+        """kb at each vertex (M, 3), zero at ends and cracks."""
+        return self._kb
+
+    def curvature(self) -> np.ndarray:
+        """Curvature 2 |kb| / (lbar_{i-1} + lbar_i) at each vertex (M,) [1/m]."""
+        voronoi = np.zeros(self.n_vertices)
+        voronoi[1:-1] = self.rest_lengths[:-1] + self.rest_lengths[1:]
+        kb = np.linalg.norm(self._kb, axis=1)
+        return np.divide(2.0 * kb, voronoi, out=np.zeros_like(kb), where=voronoi > 0)
+
+    def material_frames(self) -> tuple[np.ndarray, np.ndarray]:
+        """Material directors m1, m2 of every edge (M-1, 3) each."""
+        d2 = np.cross(self.tangents, self.d1)
+        c, s = np.cos(self.twist)[:, None], np.sin(self.twist)[:, None]
+        return c * self.d1 + s * d2, -s * self.d1 + c * d2
+
+
+def check_elements(n_elements: int) -> int:
+    """Validate the number of elements (>= 2, i.e. at least 3 vertices)."""
+    if int(n_elements) != n_elements or n_elements < 2:
+        raise ParameterError(f"n_elements must be an integer >= 2 (at least 3 vertices), got {n_elements!r}")
+    return int(n_elements)
