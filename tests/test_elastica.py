@@ -121,6 +121,7 @@ def test_bad_input_raises():
 
 @pytest.mark.parametrize("m", M_VALUES)
 def test_shape_geometry(m):
+    """Also a regression test: scipy ellipeinc jumps at one grid point of m = 0.163 (scipy #19498)."""
     e = Elastica(L, m)
     n = 20001
     s = np.linspace(0, L, n)

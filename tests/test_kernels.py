@@ -59,6 +59,11 @@ def test_gradient_with_rotary_stages_in_allowed_directions(seed, n, tw):
     movable[0] = movable[-1] = 0.0
     movable[1, 2] = movable[-2, 2] = 0.0
     fd_check(rod, boundary, movable, rng)
+    # and with the end edges tilted out of the plane, in every direction
+    rod.positions[1, 2] += 0.002
+    rod.positions[-2, 2] -= 0.001
+    rod.update_frames()
+    fd_check(rod, boundary, np.ones((rod.n_vertices, 3)), rng)
 
 
 def test_reference_twist_gradient_sign_on_a_helix():

@@ -57,7 +57,7 @@ def _incomplete_e(sn: np.ndarray, cn: np.ndarray, m: float) -> np.ndarray:
     """E(am v | m) from sn v, cn v, for |am v| <= pi/2 (Carlson form; shape of sn).
 
     Used instead of scipy.special.ellipeinc(am, m), which jumps at isolated arguments
-    (scipy issue #19498; e.g. a 0.09 error at m = 0.163, phi = 1.28851179).
+    (scipy issue #19498; e.g. an error of 0.094 at m = 0.163, phi ~ 1.2885).
     """
     x, y = cn * cn, 1.0 - m * sn * sn
     return sn * elliprf(x, y, 1.0) - (m / 3.0) * sn ** 3 * elliprd(x, y, 1.0)

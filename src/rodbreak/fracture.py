@@ -75,7 +75,7 @@ def stress_by_code(code: int, kappa: float, tw: float, E: float, mu: float, r: f
         return stress_von_mises(kappa, tw, E, mu, r)
     elif code == 2:
         return stress_principal(kappa, tw, E, mu, r)
-    raise ValueError("criterion code must be 0 (paper), 1 (von_mises) or 2 (principal)")
+    raise ParameterError("criterion code must be 0 (paper), 1 (von_mises) or 2 (principal)")
 
 
 def criterion_code(name: str | int) -> int:
@@ -136,10 +136,10 @@ def critical_curvature(sigma_c: float | None, twist_density: float, material: Ma
         raise ParameterError(f"twist_density must be finite (rad/m), got {tw!r}")
     E, mu, r = _moduli(material)
     tw_yield = yield_twist_density(sc, material, code)
-    if abs(tw) > tw_yield:
+    if abs(tw) > tw_yield * (1.0 + 8.0 * np.finfo(float).eps):  # slack for rounding in sigma_c
         raise ParameterError(f"twist_density must be in [-{tw_yield:g}, {tw_yield:g}] rad/m for sigma_c={sc:g} Pa "
-                             f"({criterion!r} criterion): twist alone exceeds sigma_c, got {tw!r}")
-    ratio = abs(tw) / tw_yield
+                             f"({_NAMES[code]!r} criterion): twist alone exceeds sigma_c, got {tw!r}")
+    ratio = min(abs(tw) / tw_yield, 1.0)
     # sigma_c^2 - (twist-only stress)^2 = sigma_c^2 (1 - ratio)(1 + ratio), without cancellation
     rest = sc * sc * (1.0 - ratio) * (1.0 + ratio)
     if code == 2:

@@ -21,6 +21,9 @@ import math
 import numpy as np
 from numba import njit
 
+# fast arithmetic without assuming finite values (blow-up detection must still see NaN and inf)
+FAST = {"contract", "arcp", "nsz", "reassoc"}
+
 # indices into the per-sample energy rows
 E_KIN_TRANS, E_KIN_ROT, E_STRETCH, E_BEND, E_TWIST = 0, 1, 2, 3, 4
 N_ENERGY = 5
@@ -29,13 +32,13 @@ STATUS_OK, STATUS_NONFINITE, STATUS_BLOWUP, STATUS_STOPPED = 0, 1, 2, 3
 MAX_STRAIN = 0.5  # an edge stretched or compressed by more than this means the run blew up
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FAST)
 def cross3(ax, ay, az, bx, by, bz):
     """Cross product of two 3-vectors given by components."""
     return ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FAST)
 def transport(ux, uy, uz, ax, ay, az, bx, by, bz):
     """Parallel transport of u from unit tangent a to unit tangent b (rotation about a x b)."""
     nx, ny, nz = cross3(ax, ay, az, bx, by, bz)
@@ -51,7 +54,7 @@ def transport(ux, uy, uz, ax, ay, az, bx, by, bz):
     return (ux * c + wx * s + nx * nu, uy * c + wy * s + ny * nu, uz * c + wz * s + nz * nu)
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FAST)
 def signed_angle(ux, uy, uz, wx, wy, wz, tx, ty, tz):
     """Angle from u to w about the axis t [rad], in (-pi, pi]."""
     cx, cy, cz = cross3(ux, uy, uz, wx, wy, wz)
@@ -61,7 +64,12 @@ def signed_angle(ux, uy, uz, wx, wy, wz, tx, ty, tz):
 @njit(cache=True)
 def wrap_near(angle, reference):
     """angle + 2 pi k closest to reference [rad]."""
-    return reference + (angle - reference + math.pi) % (2.0 * math.pi) - math.pi
+    diff = angle - reference
+    while diff > math.pi:
+        diff -= 2.0 * math.pi
+    while diff <= -math.pi:
+        diff += 2.0 * math.pi
+    return reference + diff
 
 
 @njit(cache=True)
@@ -70,7 +78,7 @@ def joint_on(link_on, i):
     return i >= 1 and i < link_on.shape[0] and link_on[i - 1] and link_on[i]
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FAST)
 def update_frames(x, link_on, tangent, length, d1, kb, ref_twist):
     """Recompute tangents (M-1,3) and lengths from x, time-parallel-transport d1, then kb and ref_twist at joints."""
     n_links = link_on.shape[0]
@@ -130,7 +138,7 @@ def stage_twist(theta, d1, tangent, stage_link, stage_axis, stage_angle, s):
     return theta[j] + stage_offset(stage_axis[s], d1, tangent, j) - stage_angle[s]
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FAST)
 def internal_forces(x, theta, link_on, tangent, length, kb, ref_twist, d1, rest_length,
                     stiffness, stage_link, stage_axis, stage_angle, force, torque, energy):
     """Forces (M,3) [N] and torques (M-1,) [N m] of all elastic terms; energy[2:5] gets stretch, bend, twist [J].
@@ -139,8 +147,10 @@ def internal_forces(x, theta, link_on, tangent, length, kb, ref_twist, d1, rest_
     """
     ea, ei, gj = stiffness[0], stiffness[1], stiffness[2]
     n_links = link_on.shape[0]
-    force[:, :] = 0.0
-    torque[:] = 0.0
+    for i in range(force.shape[0]):
+        force[i, 0] = force[i, 1] = force[i, 2] = 0.0
+    for j in range(torque.shape[0]):
+        torque[j] = 0.0
     e_stretch = 0.0
     e_bend = 0.0
     e_twist = 0.0
@@ -204,7 +214,22 @@ def internal_forces(x, theta, link_on, tangent, length, kb, ref_twist, d1, rest_
         j = stage_link[s]
         psi = stage_twist(theta, d1, tangent, stage_link, stage_axis, stage_angle, s)
         e_twist += gj * psi * psi / rest_length[j]
-        torque[j] -= 2.0 * gj * psi / rest_length[j]
+        dedpsi = 2.0 * gj * psi / rest_length[j]
+        torque[j] -= dedpsi
+        # the stage offset changes when the end edge tilts towards the axis:
+        # d(offset)/de = (a . t) (t x a) / ((1 - (a . t)^2) |e|)
+        ax, ay, az = stage_axis[s, 0], stage_axis[s, 1], stage_axis[s, 2]
+        tx, ty, tz = tangent[j, 0], tangent[j, 1], tangent[j, 2]
+        at = ax * tx + ay * ty + az * tz
+        if at != 0.0:
+            cx, cy, cz = cross3(tx, ty, tz, ax, ay, az)
+            w = dedpsi * at / ((1.0 - at * at) * length[j])
+            force[j, 0] += w * cx
+            force[j, 1] += w * cy
+            force[j, 2] += w * cz
+            force[j + 1, 0] -= w * cx
+            force[j + 1, 1] -= w * cy
+            force[j + 1, 2] -= w * cz
     energy[E_STRETCH] = e_stretch
     energy[E_BEND] = e_bend
     energy[E_TWIST] = e_twist
@@ -228,8 +253,9 @@ def joint_measures(link_on, kb, ref_twist, theta, rest_length, d1, tangent, stag
                    stage_axis, stage_angle, stage_sign, curvature, twist_density):
     """Curvature [1/m] and twist density [rad/m] at each vertex (M,); zero where undefined."""
     n_links = link_on.shape[0]
-    curvature[:] = 0.0
-    twist_density[:] = 0.0
+    for i in range(curvature.shape[0]):
+        curvature[i] = 0.0
+        twist_density[i] = 0.0
     for i in range(1, n_links):
         if not (link_on[i - 1] and link_on[i]):
             continue
@@ -269,7 +295,7 @@ def state_is_bad(x, length, rest_length, link_on):
     return STATUS_OK
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FAST)
 def verlet_step(x, v, theta, omega, d1, tangent, length, kb, ref_twist, link_on, rest_length,
                 vertex_mass, link_inertia, stiffness, twist_damping, con_vertex, con_normal,
                 con_speed, frozen_vertex, frozen_link, stage_link, stage_axis, stage_angle,
@@ -317,11 +343,15 @@ def record_sample(k, time, x, theta, link_on, kb, ref_twist, rest_length, d1, ta
     """Store sample k of the history (time, positions, twist, curvature, twist density, energies)."""
     kinetic_energy(v, omega, vertex_mass, link_inertia, energy)
     out_t[k] = time
-    out_x[k] = x
-    out_theta[k] = theta
+    for i in range(x.shape[0]):
+        for c in range(3):
+            out_x[k, i, c] = x[i, c]
+    for j in range(theta.shape[0]):
+        out_theta[k, j] = theta[j]
     joint_measures(link_on, kb, ref_twist, theta, rest_length, d1, tangent, stage_link,
                    stage_axis, stage_angle, stage_sign, out_kappa[k], out_tw[k])
-    out_energy[k] = energy
+    for c in range(N_ENERGY):
+        out_energy[k, c] = energy[c]
 
 
 @njit(cache=True)

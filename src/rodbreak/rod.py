@@ -65,6 +65,16 @@ class Rod:
         return cls.from_centerline(material, positions, normal=normal)
 
     @classmethod
+    def from_tangent_angles(cls, material: Material, tangent_angle, twist=None) -> "Rod":
+        """A planar rod in the x-y plane from the angle of each edge to the x axis (N,) [rad],
+        every edge at its rest length L / N, starting at the origin."""
+        angle = np.asarray(tangent_angle, dtype=float).ravel()
+        h = material.length / check_elements(angle.size)
+        edges = h * np.stack([np.cos(angle), np.sin(angle), np.zeros_like(angle)], axis=1)
+        positions = np.vstack([np.zeros(3), np.cumsum(edges, axis=0)])
+        return cls.from_centerline(material, positions, twist=twist)
+
+    @classmethod
     def from_centerline(cls, material: Material, positions, twist=None,
                         normal=(0.0, 0.0, 1.0)) -> "Rod":
         """A rod through the given vertices (M, 3); rest lengths L / (M - 1); frames by space-parallel
