@@ -42,6 +42,9 @@ def test_damped_energy_decreases_monotonically():
     assert np.all(np.diff(total) < 1e-9 * total[0])  # never increases (up to rounding)
     assert np.all(np.diff(total[:20]) < 0.0)  # and strictly decreases while twist waves ring
     assert total[-1] < 0.8 * total[0]
+    # and what is lost is exactly the work of the damping torque
+    balance = total + result.energy("dissipated")
+    assert np.max(np.abs(balance - balance[0])) < 1e-3 * total[0]  # as undamped conservation
 
 
 def _crossings(times, values):

@@ -160,7 +160,10 @@ class Assembled:
 
 
 def assemble(rod: Rod, conditions) -> Assembled:
-    """Collect the constraint rows (orthonormalised per vertex) and stages of all conditions."""
+    """Collect the constraint rows (orthonormalised per vertex) and stages of all conditions
+    (an Assembled passes through)."""
+    if isinstance(conditions, Assembled):
+        return conditions
     conditions = tuple(conditions)
     ends = [c.end for c in conditions]
     for end in set(ends):

@@ -16,7 +16,8 @@ from .boundary import Assembled, assemble
 from .material import ParameterError, require_positive
 from .rod import Rod
 
-ENERGY_NAMES = ("kinetic_translational", "kinetic_rotational", "stretch", "bend", "twist")
+ENERGY_NAMES = ("kinetic_translational", "kinetic_rotational", "stretch", "bend", "twist",
+                "dissipated")
 
 
 class SimulationError(RuntimeError):
@@ -45,7 +46,8 @@ def check_time_step(rod: Rod, dt: float) -> float:
 @dataclass
 class DynamicsResult:
     """Sampled history of a run: times (S,) [s], positions (S, M, 3) [m], twist (S, M-1) [rad],
-    curvature and twist_density (S, M) [1/m, rad/m], energies (S, 5) [J] in ENERGY_NAMES order;
+    curvature and twist_density (S, M) [1/m, rad/m], energies (S, 6) [J] in ENERGY_NAMES order
+    (the last, 'dissipated', is the work of the twist damping since the start);
     the final rod state; dt [s] and n_steps."""
 
     times: np.ndarray
@@ -59,7 +61,8 @@ class DynamicsResult:
     n_steps: int
 
     def energy(self, name: str) -> np.ndarray:
-        """One energy history (S,) [J] by name (see ENERGY_NAMES), or 'kinetic', 'elastic', 'total'."""
+        """One energy history (S,) [J] by name (see ENERGY_NAMES), or 'kinetic', 'elastic', 'total'
+        (kinetic + elastic)."""
         groups = {"kinetic": (0, 1), "elastic": (2, 3, 4), "total": (0, 1, 2, 3, 4)}
         if name in groups:
             return self.energies[:, list(groups[name])].sum(axis=1)

@@ -151,3 +151,51 @@ def critical_curvature(sigma_c: float | None, twist_density: float, material: Ma
 # =======================================================================================
 # Section 2: fracture rule (below)
 # =======================================================================================
+#
+# A rod breaks at a joint where the effective stress reaches its critical stress; the crack
+# disconnects it there within one time step (cascade.py splits the vertex). A fracture is
+# admissible only if both pieces it leaves are at least the minimum fragment length lambda
+# long; every admissible joint is checked each step, the most overstressed breaks first.
+
+NO_FRACTURE = -1
+
+
+@njit(cache=True)
+def stress_squared(code, kappa2, tw, E, mu, r):
+    """Square of the effective stress [Pa^2] of criterion `code` for kappa^2 [1/m^2] and tw [rad/m]."""
+    a2 = E * E * kappa2
+    b2 = mu * mu * tw * tw
+    if code == 0:
+        return r * r * (0.25 * a2 + 0.5 * b2)
+    elif code == 1:
+        return r * r * (0.25 * a2 + 0.75 * b2)
+    return r * r * (b2 + a2 + math.sqrt(a2) * math.sqrt(a2 + 2.0 * b2))
+
+
+@njit(cache=True)
+def find_fracture(candidate, kb, ref_twist, theta, rest_length, inv_sigma_c2, code, E, mu, r):
+    """(vertex, stress [Pa]) of the candidate joint most over its critical stress (inv_sigma_c2 =
+    1 / sigma_c^2 per vertex, (M,)), or (NO_FRACTURE, 0) if every candidate is below it."""
+    best = NO_FRACTURE
+    best_ratio = 1.0
+    best_sq = 0.0
+    for i in range(1, candidate.shape[0] - 1):
+        if not candidate[i]:
+            continue
+        vor = rest_length[i - 1] + rest_length[i]
+        kappa2 = 4.0 * (kb[i, 0] ** 2 + kb[i, 1] ** 2 + kb[i, 2] ** 2) / (vor * vor)
+        tw = 2.0 * (theta[i] - theta[i - 1] + ref_twist[i]) / vor
+        sq = stress_squared(code, kappa2, tw, E, mu, r)
+        ratio = sq * inv_sigma_c2[i]
+        if ratio >= best_ratio:
+            best, best_ratio, best_sq = i, ratio, sq
+    return best, math.sqrt(best_sq)
+
+
+def fracture_candidates(rod, min_length: float) -> np.ndarray:
+    """Joints where a crack would leave two pieces of at least min_length [m] on a moving piece (M,) bool."""
+    s = rod.arc_length
+    start, end = rod.piece_bounds()
+    joint = np.zeros(rod.n_vertices, dtype=np.bool_)
+    joint[1:-1] = rod.link_on[:-1] & rod.link_on[1:]
+    return joint & ~rod.frozen_vertex & (s - start >= min_length) & (end - s >= min_length)

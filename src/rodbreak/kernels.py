@@ -21,12 +21,15 @@ import math
 import numpy as np
 from numba import njit
 
+from .fracture import find_fracture
+
 # fast arithmetic without assuming finite values (blow-up detection must still see NaN and inf)
 FAST = {"contract", "arcp", "nsz", "reassoc"}
 
 # indices into the per-sample energy rows
-E_KIN_TRANS, E_KIN_ROT, E_STRETCH, E_BEND, E_TWIST = 0, 1, 2, 3, 4
-N_ENERGY = 5
+# (E_DISSIPATED accumulates the work of the twist damping since the start of the loop)
+E_KIN_TRANS, E_KIN_ROT, E_STRETCH, E_BEND, E_TWIST, E_DISSIPATED = 0, 1, 2, 3, 4, 5
+N_ENERGY = 6
 
 STATUS_OK, STATUS_NONFINITE, STATUS_BLOWUP, STATUS_STOPPED = 0, 1, 2, 3
 MAX_STRAIN = 0.5  # an edge stretched or compressed by more than this means the run blew up
@@ -302,8 +305,10 @@ def verlet_step(x, v, theta, omega, d1, tangent, length, kb, ref_twist, link_on,
                 stage_rate, dt, force, torque, energy):
     """One velocity-Verlet step (twist damping split exactly around it); force/torque hold the old values on entry."""
     decay = math.exp(-twist_damping * dt)  # half step of omega' = -2 b omega
+    lost = 0.5 * (1.0 - decay * decay)  # fraction of rotational kinetic energy damped per half step
     n = x.shape[0]
     for j in range(theta.shape[0]):
+        energy[E_DISSIPATED] += lost * link_inertia[j] * omega[j] * omega[j]
         omega[j] *= decay
         if frozen_link[j] or not link_on[j]:
             omega[j] = 0.0
@@ -333,6 +338,7 @@ def verlet_step(x, v, theta, omega, d1, tangent, length, kb, ref_twist, link_on,
             omega[j] = 0.0
         else:
             omega[j] += 0.5 * dt * torque[j] / link_inertia[j]
+        energy[E_DISSIPATED] += lost * link_inertia[j] * omega[j] * omega[j]
         omega[j] *= decay
 
 
@@ -392,3 +398,54 @@ def integrate(x, v, theta, omega, d1, tangent, length, kb, ref_twist, link_on, r
                           out_theta, out_kappa, out_tw, out_energy)
             n_samples += 1
     return STATUS_OK, n_steps, n_samples
+
+
+@njit(cache=True)
+def integrate_until_fracture(x, v, theta, omega, d1, tangent, length, kb, ref_twist, link_on,
+                             rest_length, vertex_mass, link_inertia, stiffness, twist_damping,
+                             con_vertex, con_normal, con_speed, frozen_vertex, frozen_link,
+                             stage_link, stage_axis, stage_angle, stage_rate, stage_sign,
+                             t0, dt, step0, n_steps, sample_every, check_every,
+                             out_t, out_x, out_theta, out_kappa, out_tw, out_energy,
+                             skip_entry_sample, energy, fracture_on, candidate, inv_sigma_c2,
+                             code, youngs, shear, radius):
+    """Verlet steps step0+1 .. n_steps with the fracture rule checked before every step.
+
+    Stops as soon as a candidate joint (M,) reaches its critical stress, inv_sigma_c2 = 1 / sigma_c^2
+    per vertex (returns it, the state unchanged after
+    the check) or at n_steps. Samples at global steps divisible by sample_every (not the entry
+    step if skip_entry_sample); energy[E_DISSIPATED] carries over between calls.
+    Returns (status, step, n_samples, vertex, stress).
+    """
+    n = x.shape[0]
+    force = np.zeros((n, 3))
+    torque = np.zeros(theta.shape[0])
+    update_frames(x, link_on, tangent, length, d1, kb, ref_twist)
+    internal_forces(x, theta, link_on, tangent, length, kb, ref_twist, d1, rest_length, stiffness,
+                    stage_link, stage_axis, stage_angle, force, torque, energy)
+    step = step0
+    n_samples = 0
+    while True:
+        if step % sample_every == 0 and n_samples < out_t.shape[0] and (
+                step > step0 or not skip_entry_sample):
+            record_sample(n_samples, t0 + step * dt, x, theta, link_on, kb, ref_twist,
+                          rest_length, d1, tangent, stage_link, stage_axis, stage_angle,
+                          stage_sign, v, omega, vertex_mass, link_inertia, energy, out_t, out_x,
+                          out_theta, out_kappa, out_tw, out_energy)
+            n_samples += 1
+        if fracture_on:
+            vertex, stress = find_fracture(candidate, kb, ref_twist, theta, rest_length,
+                                           inv_sigma_c2, code, youngs, shear, radius)
+            if vertex >= 0:
+                return STATUS_STOPPED, step, n_samples, vertex, stress
+        if step >= n_steps:
+            return STATUS_OK, step, n_samples, -1, 0.0
+        verlet_step(x, v, theta, omega, d1, tangent, length, kb, ref_twist, link_on, rest_length,
+                    vertex_mass, link_inertia, stiffness, twist_damping, con_vertex, con_normal,
+                    con_speed, frozen_vertex, frozen_link, stage_link, stage_axis, stage_angle,
+                    stage_rate, dt, force, torque, energy)
+        step += 1
+        if step % check_every == 0:
+            status = state_is_bad(x, length, rest_length, link_on)
+            if status != STATUS_OK:
+                return status, step, n_samples, -1, 0.0

@@ -161,6 +161,40 @@ class Rod:
         out.append((start, self.n_vertices - 1))
         return out
 
+    def piece_of_vertex(self) -> np.ndarray:
+        """Index of the piece each vertex belongs to (M,)."""
+        return np.concatenate(([0], np.cumsum(~self.link_on)))
+
+    def piece_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Arc length of the first and last vertex of each vertex's piece (M,), (M,) [m]."""
+        s = self.arc_length
+        ends = np.array(self.pieces())
+        piece = self.piece_of_vertex()
+        return s[ends[piece, 0]], s[ends[piece, 1]]
+
+    def split_at(self, vertex: int) -> "Rod":
+        """A copy of the rod broken at a joint: the vertex is doubled, a gap link put between the
+        copies; both new ends are free, mass and momentum are shared by the two sides."""
+        i = int(vertex)
+        if not (1 <= i < self.n_links and self.link_on[i - 1] and self.link_on[i]):
+            raise ParameterError(f"vertex must be a joint of two edges (1..{self.n_links - 1}, not at a crack), got {vertex!r}")
+        rod = Rod(
+            material=self.material,
+            positions=np.insert(self.positions, i + 1, self.positions[i], axis=0),
+            velocities=np.insert(self.velocities, i + 1, self.velocities[i], axis=0),
+            twist=np.insert(self.twist, i, 0.0),
+            twist_rate=np.insert(self.twist_rate, i, 0.0),
+            d1=np.insert(self.d1, i, self.d1[i], axis=0),
+            tangents=np.insert(self.tangents, i, self.tangents[i], axis=0),
+            link_on=np.insert(self.link_on, i, False),
+            rest_lengths=np.insert(self.rest_lengths, i, 0.0),
+            reference_twist=np.insert(self.reference_twist, i + 1, 0.0),
+            frozen_vertex=np.insert(self.frozen_vertex, i + 1, self.frozen_vertex[i]),
+            frozen_link=np.insert(self.frozen_link, i, False))
+        rod.reference_twist[i] = 0.0
+        rod.update_frames()
+        return rod
+
     def piece_lengths(self) -> np.ndarray:
         """Rest length of every piece (P,) [m]."""
         s = self.arc_length
