@@ -1,0 +1,154 @@
+"""The fracture cascade: Feynman's observation, C, the minimum fragment length, symmetry, energy."""
+
+import numpy as np
+import pytest
+
+import rodbreak as rb
+from rodbreak import cascade
+from rodbreak.dynamics import elastic_state
+from rodbreak.statics import equilibrium
+
+MAT = rb.spaghetti()
+LAM = 0.036
+
+
+@pytest.fixture(scope="module")
+def zero_twist():
+    return cascade.replay(MAT, 0.18, 0.0, min_fragment_length=LAM)
+
+
+def test_feynman_zero_twist_breaks_into_more_than_two(zero_twist):
+    assert zero_twist.n_fragments > 2
+    assert zero_twist.events[0].time == 0.0
+    assert zero_twist.events[0].position == pytest.approx(MAT.length / 2)
+    np.testing.assert_allclose(zero_twist.fragment_lengths.sum(), MAT.length, rtol=1e-12)
+
+
+def test_supercritical_twist_breaks_in_two():
+    # twisted by 360 degrees and bent until the paper's sigma_c = 19 MPa is reached
+    result = cascade.predict(MAT, np.radians(360), min_fragment_length=LAM)
+    assert result.n_fragments == 2
+    assert result.settings["end_distance"] > 0.2  # it broke barely bent
+    # the same rod replayed at the end distance where it broke
+    again = cascade.replay(MAT, result.settings["end_distance"], np.radians(360),
+                           min_fragment_length=LAM)
+    assert again.n_fragments == 2
+
+
+def test_C_is_about_1_5_and_nearly_independent_of_kappa_c():
+    values = [cascade.replay(MAT, d, 0.0, min_fragment_length=LAM).C for d in (0.21, 0.18, 0.15)]
+    for c in values:
+        assert 1.35 < c < 1.65  # the paper finds C = 1.5 to one decimal place
+    assert max(values) - min(values) < 0.1
+
+
+def test_events_respect_the_minimum_fragment_length():
+    for lam, disorder, seed in ((0.02, 0.0, None), (0.03, 0.03, 1), (0.05, 0.03, 2), (0.015, 0.05, 3)):
+        result = cascade.replay(MAT, 0.17, 0.0, min_fragment_length=lam,
+                                strength_disorder=disorder, seed=seed)
+        positions = np.sort([e.position for e in result.events])
+        assert np.all(result.fragment_lengths >= lam - 1e-12)
+        assert np.all(np.diff(np.concatenate(([0.0], positions, [MAT.length]))) >= lam - 1e-12)
+        assert all(e.stress >= e.critical_stress for e in result.events)
+    # a small lambda lets the cascade go further
+    many = cascade.replay(MAT, 0.17, 0.0, min_fragment_length=0.015)
+    few = cascade.replay(MAT, 0.17, 0.0, min_fragment_length=0.05)
+    assert many.n_fragments > few.n_fragments
+
+
+def test_deterministic_for_a_seed_and_disorder_breaks_the_symmetry():
+    a = cascade.replay(MAT, 0.18, 0.0, min_fragment_length=LAM, strength_disorder=0.03, seed=7)
+    b = cascade.replay(MAT, 0.18, 0.0, min_fragment_length=LAM, strength_disorder=0.03, seed=7)
+    assert [e.as_dict() for e in a.events] == [e.as_dict() for e in b.events]
+    np.testing.assert_array_equal(a.positions, b.positions)
+    patterns = {tuple(round(e.position, 6) for e in cascade.replay(
+        MAT, 0.18, 0.0, min_fragment_length=LAM, strength_disorder=0.03, seed=s).events)
+        for s in range(4)}
+    assert len(patterns) > 1
+    assert any(not _mirror_symmetric(p) for p in patterns)
+
+
+def _mirror_symmetric(positions, tol=1e-9):
+    p = np.sort(np.asarray(positions))
+    return np.allclose(p, np.sort(MAT.length - p), atol=tol)
+
+
+def test_no_disorder_gives_a_mirror_symmetric_pattern(zero_twist):
+    positions = [e.position for e in zero_twist.events]
+    assert len(positions) >= 3
+    assert _mirror_symmetric(positions)
+    np.testing.assert_allclose(zero_twist.fragment_lengths, zero_twist.fragment_lengths[::-1], atol=1e-12)
+    twisted = cascade.replay(MAT, 0.18, np.radians(180), min_fragment_length=LAM)
+    assert _mirror_symmetric([e.position for e in twisted.events])
+
+
+def test_released_energy_is_the_joint_energy_and_the_books_balance(zero_twist):
+    # released energy at a crack = elastic energy before minus after the split
+    eq = equilibrium(MAT, 0.18, np.radians(90))
+    vertex = eq.peak_index
+    before = elastic_state(eq.rod, eq.boundary)[2].sum()
+    after = elastic_state(eq.rod.split_at(vertex), eq.boundary)[2].sum()
+    assert cascade.joint_energy(eq.rod, vertex) == pytest.approx(before - after, rel=1e-10)
+    assert before - after > 0
+    result = zero_twist
+    assert all(e.released_energy > 0 for e in result.events)
+    # initial energy = what is left + released by cracks + damped + frozen out with fragments
+    total = result.energy("total")
+    books = (total + result.energy("dissipated") + result.frozen_kinetic_energy
+             + np.array([sum(e.released_energy for e in result.events if e.time <= t)
+                         for t in result.times]))
+    later = result.times > result.events[-1].time
+    assert abs(books[later][-1] - total[0]) < 2e-3 * total[0]
+
+
+def test_new_ends_are_free_and_fragments_freeze():
+    eq = equilibrium(MAT, 0.18, 0.0)
+    broken = eq.rod.split_at(eq.peak_index)
+    assert broken.n_vertices == eq.rod.n_vertices + 1
+    assert len(broken.pieces()) == 2
+    kappa = broken.curvature()
+    assert kappa[eq.peak_index] == 0.0 and kappa[eq.peak_index + 1] == 0.0
+    # the pieces no longer act on each other: moving one leaves the other's forces unchanged
+    f0 = elastic_state(broken, eq.boundary)[0]
+    moved = broken.copy()
+    moved.positions[eq.peak_index + 1:] += np.array([1e-3, 2e-3, -1e-3])
+    moved.update_frames()
+    f1 = elastic_state(moved, eq.boundary)[0]
+    np.testing.assert_allclose(f1[: eq.peak_index + 1], f0[: eq.peak_index + 1], atol=1e-12)
+    # frozen fragments stay where they broke off; moving ones go on
+    result = cascade.replay(MAT, 0.18, 0.0, min_fragment_length=LAM)
+    loose = np.nonzero(result.final.frozen_vertex)[0]
+    assert loose.size > 0
+    t_free = result.times > result.events[-1].time + 1e-6
+    drift = np.abs(result.positions[t_free][:, loose] - result.positions[t_free][-1, loose]).max()
+    assert drift == 0.0
+    moving = cascade.replay(MAT, 0.18, 0.0, min_fragment_length=LAM, freeze_fragments=False,
+                            stop_when_done=False, duration=1e-3)
+    assert not np.any(moving.final.frozen_vertex)
+
+
+def test_history_is_in_the_final_layout(zero_twist):
+    r = zero_twist
+    m = r.final.n_vertices
+    assert r.positions.shape[1:] == (m, 3) and r.curvature.shape[1] == m and r.stress.shape[1] == m
+    assert np.all(np.diff(r.times) > 0)
+    # before the first crack opens, both copies of a cracked vertex sit at the same point
+    gaps = np.nonzero(~r.final.link_on)[0]
+    np.testing.assert_array_equal(r.positions[0, gaps], r.positions[0, gaps + 1])
+    np.testing.assert_allclose(r.stress[0].max(), r.sigma_c, rtol=1e-9)
+
+
+def test_bad_cascade_input_is_a_clear_error():
+    eq = equilibrium(MAT, 0.2, 0.0)
+    with pytest.raises(rb.ParameterError, match="min_fragment_length"):
+        cascade.run_cascade(eq.rod, eq.boundary, "replay", MAT.length)
+    with pytest.raises(rb.ParameterError, match="min_fragment_length"):
+        cascade.run_cascade(eq.rod, eq.boundary, "replay", 0.13)
+    with pytest.raises(rb.ParameterError, match="sigma_c"):
+        cascade.run_cascade(eq.rod, eq.boundary, "guess", 0.03)
+    with pytest.raises(rb.ParameterError, match="sigma_c"):
+        cascade.run_cascade(eq.rod, eq.boundary, -1.0, 0.03)
+    with pytest.raises(rb.ParameterError, match="criterion"):
+        cascade.run_cascade(eq.rod, eq.boundary, "replay", 0.03, criterion="tresca")
+    with pytest.raises(rb.ParameterError, match="strength_disorder"):
+        cascade.run_cascade(eq.rod, eq.boundary, "replay", 0.03, strength_disorder=-0.1)
