@@ -1,0 +1,248 @@
+"""The experiments as plain objects: twist-then-bend, quench, and the sudden release of a bent rod.
+
+Each protocol is a frozen dataclass of its settings with a run() method; `run_point` turns a
+flat dict of settings into a flat dict of results, the unit of work of a sweep.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .boundary import Free, Hinged
+from .cascade import CascadeResult, run_cascade
+from .dynamics import DynamicsResult, simulate
+from .material import Material, ParameterError, preset, require_nonnegative, require_positive
+from .statics import equilibrium, fracture_end_distance
+
+
+@dataclass(frozen=True)
+class TwistThenBend:
+    """Twist the rod by `twist` [rad] on its rotary stages, bend it quasi-statically until the first
+    fracture, then the cascade. Either replay a measured end_distance [m] at fracture (the rod is
+    taken to break there: sigma_c = its peak stress) or predict with critical_stress [Pa]
+    (default: the material's). min_fragment_length [m] defaults to the material's lambda."""
+
+    material: Material
+    twist: float = 0.0
+    end_distance: float | None = None
+    critical_stress: float | None = None
+    min_fragment_length: float | None = None
+    n_elements: int = 50
+    criterion: str = "paper"
+    cascade: dict = field(default_factory=dict)
+
+    def run(self) -> CascadeResult:
+        """The first fracture from statics, then the dynamic cascade."""
+        if self.end_distance is not None and self.critical_stress is not None:
+            raise ParameterError("give end_distance (replay) or critical_stress (predict), not both")
+        lam = _lambda(self.material, self.min_fragment_length)
+        if self.end_distance is not None:
+            eq = equilibrium(self.material, self.end_distance, self.twist,
+                             n_elements=self.n_elements, criterion=self.criterion)
+            sigma, mode = "replay", "replay"
+        else:
+            _, eq = fracture_end_distance(self.material, self.critical_stress, self.twist,
+                                          criterion=self.criterion, n_elements=self.n_elements)
+            sigma, mode = "replay", "predict"
+        result = run_cascade(eq.rod, eq.boundary, sigma, lam, criterion=self.criterion,
+                             **self.cascade)
+        result.settings.update(end_distance=eq.end_distance, twist=self.twist, mode=mode,
+                               protocol="twist")
+        return result
+
+
+def quench_min_fragment_length(speed: float, lambda0: float = 0.03, v0: float = 3e-3) -> float:
+    """lambda(v) = lambda0 (v / v0)^(-1/4) [m] (paper Fig. 2d), speed and v0 in m/s."""
+    return require_positive("lambda0", lambda0, "m") * (
+        require_positive("speed", speed, "m/s") / require_positive("v0", v0, "m/s")) ** -0.25
+
+
+@dataclass(frozen=True)
+class Quench:
+    """Move the ends together at relative speed `speed` [m/s] (each end at speed / 2) until the rod
+    breaks at critical_stress [Pa] (default the material's), with the minimum fragment length
+    lambda(v) = lambda0 (v / v0)^(-1/4) unless min_fragment_length is given.
+
+    Switch criterion: the loading is quasi-static (equilibria) while inertia is negligible; the
+    paper's estimate compares the kinetic energy density rho A v^2 / 2 with the elastic one
+    EI kappa^2 (1e-3 against 1e-1 J/m even at 1 m/s). The real dynamics with moving ends starts
+    `lead_periods` fundamental bending periods 2 pi / omega_1 before the quasi-static fracture
+    point, so that the rod's slowest mode has time to respond to the moving ends, from the
+    equilibrium there with its quasi-static velocity field (dx/dD times the end speed); the
+    kinetic/elastic ratio at the switch is reported."""
+
+    material: Material
+    speed: float
+    twist: float = 0.0
+    critical_stress: float | None = None
+    lambda0: float = 0.03
+    v0: float = 3e-3
+    min_fragment_length: float | None = None
+    lead_periods: float = 1.0
+    n_elements: int = 50
+    criterion: str = "paper"
+    cascade: dict = field(default_factory=dict)
+
+    def run(self) -> CascadeResult:
+        """Quasi-static loading to the switch point, then dynamics with moving ends and the cascade."""
+        mat = self.material
+        speed = require_positive("speed", self.speed, "m/s")
+        lead = require_nonnegative("lead_periods", self.lead_periods)
+        lam = (quench_min_fragment_length(speed, self.lambda0, self.v0)
+               if self.min_fragment_length is None else self.min_fragment_length)
+        sigma_c = _sigma_c(mat, self.critical_stress)
+        d_fracture, eq_f = fracture_end_distance(mat, sigma_c, self.twist, criterion=self.criterion,
+                                                 n_elements=self.n_elements)
+        period = 2.0 * math.pi / mat.bending_mode_frequency(1)
+        d_switch = min(d_fracture + speed * lead * period, mat.length * (1.0 - 1e-4))
+        eq = equilibrium(mat, d_switch, self.twist, initial=eq_f, criterion=self.criterion)
+        rod = eq.rod.copy()
+        # quasi-static velocity field: the shape's change with D times dD/dt = -speed
+        delta = 1e-6 * mat.length
+        nearby = equilibrium(mat, d_switch - delta, self.twist, initial=eq, criterion=self.criterion)
+        rod.velocities[:] = (nearby.positions - eq.positions) / delta * speed
+        rod.twist_rate[:] = (nearby.rod.twist - eq.rod.twist) / delta * speed
+        boundary = (Hinged("start", velocity=(0.5 * speed, 0.0, 0.0), twist_angle=0.0),
+                    Hinged("end", velocity=(-0.5 * speed, 0.0, 0.0), twist_angle=self.twist))
+        rod.velocities += np.array([0.5 * speed, 0.0, 0.0])  # both ends move, at +-speed / 2
+        options = dict(self.cascade)
+        duration = (d_switch - d_fracture) / speed * 1.5 + options.pop("duration", 2e-3)
+        result = run_cascade(rod, boundary, sigma_c, lam, criterion=self.criterion,
+                             duration=duration, **options)
+        kinetic = 0.5 * mat.mass_per_length * speed ** 2
+        elastic = mat.bending_stiffness * eq.kappa_max ** 2
+        first = result.events[0].time if result.events else float("nan")
+        result.settings.update(protocol="quench", speed=speed, twist=self.twist,
+                               end_distance=d_switch - speed * first if result.events else None,
+                               quasi_static_end_distance=d_fracture, switch_end_distance=d_switch,
+                               kinetic_to_elastic=kinetic / elastic if elastic > 0 else math.inf)
+        return result
+
+
+@dataclass
+class ReleaseResult:
+    """A release run: the dynamics after the release, the released vertex's arc length [m] and
+    the curvature there just before [1/m] (the largest curvature when the end stage let go)."""
+
+    dynamics: DynamicsResult
+    position: float
+    initial_curvature: float
+
+    def max_curvature_ratio(self, exclusion: float = 0.0, until: float | None = None) -> float:
+        """Max curvature at least `exclusion` [m] from the release point and the rod ends, up to
+        time `until` [s], over the curvature at the release point before it."""
+        s = self.dynamics.final.arc_length
+        far = (np.abs(s - self.position) >= exclusion) & (s >= exclusion) & (s <= s[-1] - exclusion)
+        times = self.dynamics.times <= (np.inf if until is None else until)
+        return float(self.dynamics.curvature[np.ix_(times, far)].max() / self.initial_curvature)
+
+
+@dataclass(frozen=True)
+class Release:
+    """A rod bent to end_distance [m] (twist [rad] on its stages) suddenly let go at arc length
+    `position` [m] (Audoly and Neukirch 2005): cut there (default L / 2, where the curvature is
+    largest: the first fracture of a cascade with no others), or at the far end (position = L,
+    the end stage removed). The released curvature runs into the rod as a bending front."""
+
+    material: Material
+    end_distance: float
+    twist: float = 0.0
+    position: float | None = None
+    duration: float = 1e-3
+    dt: float = 1e-6
+    n_elements: int = 50
+    sample_interval: float = 1e-6
+
+    def run(self) -> ReleaseResult:
+        """Equilibrium, the cut, then dynamics."""
+        eq = equilibrium(self.material, self.end_distance, self.twist, n_elements=self.n_elements)
+        length = self.material.length
+        position = length / 2 if self.position is None else float(self.position)
+        if not 0.0 < position <= length:
+            raise ParameterError(f"position must be in (0, L = {length:g} m], got {position!r}")
+        s = eq.rod.arc_length
+        if position >= length * (1 - 1e-12):
+            # a hinged end carries no moment: measure against the largest curvature instead
+            rod, boundary, curvature = eq.rod, (eq.boundary[0], Free("end")), eq.kappa_max
+            position = length
+        else:
+            vertex = int(np.clip(np.argmin(np.abs(s - position)), 1, eq.rod.n_links - 1))
+            position, curvature = float(s[vertex]), float(eq.curvature[vertex])
+            rod, boundary = eq.rod.split_at(vertex), eq.boundary
+        result = simulate(rod, boundary, duration=self.duration, dt=self.dt,
+                          sample_interval=self.sample_interval)
+        return ReleaseResult(result, position, curvature)
+
+
+def _lambda(material: Material, min_fragment_length: float | None) -> float:
+    """lambda [m]: the argument, else the material's."""
+    if min_fragment_length is not None:
+        return require_nonnegative("min_fragment_length", min_fragment_length, "m")
+    if material.min_fragment_length is None:
+        raise ParameterError("min_fragment_length must be given (>= 0 m): the material has none")
+    return material.min_fragment_length
+
+
+def _sigma_c(material: Material, critical_stress: float | None) -> float:
+    """sigma_c [Pa]: the argument, else the material's."""
+    if critical_stress is not None:
+        return require_positive("critical_stress", critical_stress, "Pa")
+    if material.critical_stress is None:
+        raise ParameterError("critical_stress must be given (> 0 Pa): the material has none")
+    return material.critical_stress
+
+
+# --- sweeps -------------------------------------------------------------------------------
+
+MATERIAL_KEYS = ("length", "radius", "density", "youngs_modulus", "poisson_ratio",
+                 "twist_damping", "critical_stress", "min_fragment_length")
+CASCADE_KEYS = ("duration", "dt", "strength_disorder", "shape_disorder", "freeze_fragments")
+
+
+def run_point(params: dict) -> dict:
+    """One experiment from flat settings (SI): protocol 'twist' (twist, end_distance or
+    critical_stress) or 'quench' (speed, twist, ...), material preset name plus any of
+    MATERIAL_KEYS, cascade options, seed. Returns flat results (JSON-able)."""
+    params = dict(params)
+    protocol = params.pop("protocol", "twist")
+    mat_changes = {k: params.pop(k) for k in MATERIAL_KEYS if k in params}
+    material = preset(params.pop("material", "spaghetti"), **mat_changes)
+    options = {k: params.pop(k) for k in CASCADE_KEYS if k in params}
+    seed = params.pop("seed", None)
+    if seed is not None:
+        options["seed"] = int(seed)
+    common = dict(n_elements=int(params.pop("n_elements", 50)),
+                  criterion=params.pop("criterion", "paper"), cascade=options)
+    params.pop("index", None)
+    if protocol == "twist":
+        experiment = TwistThenBend(material, twist=float(params.pop("twist", 0.0)),
+                                   end_distance=params.pop("end_distance", None),
+                                   critical_stress=params.pop("sigma_c", None), **common)
+    elif protocol == "quench":
+        experiment = Quench(material, speed=float(params.pop("speed")),
+                            twist=float(params.pop("twist", 0.0)),
+                            critical_stress=params.pop("sigma_c", None),
+                            **{k: float(params.pop(k)) for k in ("lambda0", "v0", "lead_periods")
+                               if k in params}, **common)
+    else:
+        raise ParameterError(f"protocol must be 'twist' or 'quench', got {protocol!r}")
+    if params:
+        raise ParameterError(f"unknown settings {sorted(params)}; valid: protocol, material, "
+                             f"{', '.join(MATERIAL_KEYS + CASCADE_KEYS)}, seed, n_elements, "
+                             "criterion, twist, end_distance, sigma_c, speed, lambda0, v0, lead_periods")
+    result = experiment.run()
+    lengths = result.fragment_lengths
+    return {"n_fragments": result.n_fragments,
+            "smallest_fragment_m": float(lengths.min()),
+            "fragment_lengths_m": " ".join(f"{x:.6g}" for x in lengths),
+            "kappa_c_per_m": result.kappa_c, "sigma_c_pa": result.sigma_c, "C": result.C,
+            "end_distance_m": result.settings.get("end_distance"),
+            "min_fragment_length_m": result.min_fragment_length,
+            "first_fracture_s": result.events[0].time if result.events else None,
+            "last_fracture_s": result.events[-1].time if result.events else None}
+
+
+__all__ = ["TwistThenBend", "Quench", "Release", "quench_min_fragment_length", "run_point"]
