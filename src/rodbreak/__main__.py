@@ -1,0 +1,7 @@
+"""python -m rodbreak: the rodbreak command."""
+
+import sys
+
+from .cli import main
+
+sys.exit(main())

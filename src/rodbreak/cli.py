@@ -1,0 +1,325 @@
+"""The `rodbreak` command: a thin shell over the Python API, units parsed with pint at the edge.
+
+Errors in what the user gave (a bad value, unit, config key or file) print one line and exit
+with code 2; --verbose shows the traceback as well.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import traceback
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from .material import ParameterError, preset
+from .units import parse_quantity
+
+try:  # Python >= 3.11
+    import tomllib
+except ModuleNotFoundError:  # pragma: no cover
+    import tomli as tomllib
+
+app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+                  help="Simulate and analyse fracture cascades in brittle elastic rods.")
+
+STATE = {"verbose": False}
+
+
+class UserError(Exception):
+    """Something the user gave is wrong: shown as one line, exit code 2."""
+
+
+@dataclass(frozen=True)
+class Setting:
+    """One setting of a command: its kind of quantity (units.DIMENSIONS, 'int', 'str', 'bool'), default, help."""
+
+    kind: str
+    default: object = None
+    help: str = ""
+
+
+MATERIAL_SETTINGS = {
+    "material": Setting("str", "spaghetti", "material preset"),
+    "length": Setting("length", None, "rod length L"),
+    "radius": Setting("length", None, "rod radius r"),
+    "density": Setting("density", None, "density rho"),
+    "youngs-modulus": Setting("stress", None, "Young's modulus E"),
+    "poisson-ratio": Setting("dimensionless", None, "Poisson's ratio nu in (-1, 0.5]"),
+    "twist-damping": Setting("rate", None, "twist damping b of Eq. 1b"),
+    "critical-stress": Setting("stress", None, "critical stress sigma_c (predict mode)"),
+    "min-fragment-length": Setting("length", None, "minimum fragment length lambda"),
+}
+
+CASCADE_SETTINGS = {
+    "elements": Setting("int", 50, "number of rod elements"),
+    "criterion": Setting("str", "paper", "stress criterion: paper, von_mises, principal"),
+    "seed": Setting("int", None, "random seed for disorder"),
+    "strength-disorder": Setting("dimensionless", 0.0, "relative spread of sigma_c along the rod"),
+    "shape-disorder": Setting("length", 0.0, "random vertex displacement"),
+    "duration": Setting("time", 2e-3, "cascade time limit"),
+    "dt": Setting("time", 1e-6, "time step"),
+    "sample-interval": Setting("time", 1e-5, "sampling interval of the history"),
+    "free-fragments": Setting("bool", False, "let broken-off fragments move (default: frozen)"),
+}
+
+RUN_SETTINGS = {
+    "twist": Setting("angle", 0.0, "total twist Tw imposed by the rotary stages"),
+    "end-distance": Setting("length", None, "end-to-end distance at fracture (replay mode)"),
+    **MATERIAL_SETTINGS, **CASCADE_SETTINGS,
+}
+
+SHAPE_SETTINGS = {
+    "twist": Setting("angle", 0.0, "total twist Tw"),
+    "end-distance": Setting("length", None, "end-to-end distance D"),
+    "elements": Setting("int", 50, "number of rod elements"),
+    "criterion": Setting("str", "paper", "stress criterion"),
+    **{k: v for k, v in MATERIAL_SETTINGS.items() if k not in ("min-fragment-length",)},
+}
+
+
+def load_config(path: Optional[Path]) -> dict:
+    """A TOML config file as a dict (data only, never executed); {} without a path."""
+    if path is None:
+        return {}
+    try:
+        with open(path, "rb") as fh:
+            data = tomllib.load(fh)
+    except FileNotFoundError:
+        raise UserError(f"config file not found: {path}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise UserError(f"config file {path} is not valid TOML: {exc}") from None
+    return {str(k).replace("_", "-"): v for k, v in data.items()}
+
+
+def resolve(spec: dict[str, Setting], given: dict, config: dict) -> dict:
+    """Settings in SI: command-line values over config values over defaults; unknown config keys are errors."""
+    unknown = sorted(set(config) - set(spec))
+    if unknown:
+        raise UserError(f"config: unknown key(s) {', '.join(unknown)}; valid keys: {', '.join(spec)}")
+    out = {}
+    for name, setting in spec.items():
+        value = given.get(name.replace("-", "_"))
+        if value is None:
+            value = config.get(name, setting.default)
+        out[name] = None if value is None else convert(name, setting, value)
+    return out
+
+
+def convert(name: str, setting: Setting, value) -> object:
+    """One setting's value as the Python object the API wants (SI float, int, str, bool)."""
+    label = f"--{name}"
+    if setting.kind == "str":
+        return str(value)
+    if setting.kind == "bool":
+        if isinstance(value, bool):
+            return value
+        raise UserError(f"{label} must be true or false, got {value!r}")
+    if setting.kind == "int":
+        try:
+            number = float(value)
+        except (TypeError, ValueError):
+            raise UserError(f"{label} must be an integer, got {value!r}") from None
+        if not number.is_integer():
+            raise UserError(f"{label} must be an integer, got {value!r}")
+        return int(number)
+    return parse_quantity(value, setting.kind, label)
+
+
+def material_from(settings: dict):
+    """The Material named by the settings, with any constants overridden."""
+    changes = {key.replace("-", "_"): settings[key] for key in MATERIAL_SETTINGS
+               if key != "material" and settings.get(key) is not None}
+    return preset(settings["material"], **changes)
+
+
+def emit(payload: dict, as_json: bool, title: str) -> None:
+    """Print a result: JSON (machine-readable) or a readable table."""
+    if as_json:
+        typer.echo(json.dumps(payload, default=_json_default))
+        return
+    from rich.console import Console
+    from rich.table import Table
+
+    table = Table(title=title, show_header=False)
+    for key, value in payload.items():
+        if isinstance(value, list) and value and isinstance(value[0], dict):
+            value = "\n".join(", ".join(f"{k}={_fmt(v)}" for k, v in item.items()) for item in value)
+        elif isinstance(value, list):
+            value = ", ".join(_fmt(v) for v in value)
+        table.add_row(key, _fmt(value))
+    Console().print(table)
+
+
+def _fmt(value) -> str:
+    """Short text of a value."""
+    return f"{value:.6g}" if isinstance(value, float) else str(value)
+
+
+def _json_default(value):
+    """JSON for numpy scalars and arrays."""
+    import numpy as np
+
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    raise TypeError(f"not JSON serialisable: {type(value).__name__}")
+
+
+# --- commands -----------------------------------------------------------------------------
+
+Opt = typer.Option
+
+
+@app.callback()
+def _main(verbose: bool = Opt(False, "--verbose", "-v", help="show details (tracebacks) on errors")) -> None:
+    """rodbreak: twist- and quench-controlled fracture of brittle rods (Heisser et al.)."""
+    STATE["verbose"] = verbose
+
+
+@app.command()
+def run(
+    config: Optional[Path] = Opt(None, help="TOML file with any of the settings below"),
+    twist: Optional[str] = Opt(None, help="total twist, e.g. '270deg'"),
+    end_distance: Optional[str] = Opt(None, help="replay: end distance at fracture, e.g. '18cm'"),
+    critical_stress: Optional[str] = Opt(None, help="predict: critical stress, e.g. '19MPa'"),
+    min_fragment_length: Optional[str] = Opt(None, help="minimum fragment length, e.g. '3.6cm'"),
+    elements: Optional[int] = Opt(None, help="number of elements (50)"),
+    material: Optional[str] = Opt(None, help="material preset (spaghetti)"),
+    length: Optional[str] = Opt(None), radius: Optional[str] = Opt(None),
+    density: Optional[str] = Opt(None), youngs_modulus: Optional[str] = Opt(None),
+    poisson_ratio: Optional[str] = Opt(None), twist_damping: Optional[str] = Opt(None),
+    criterion: Optional[str] = Opt(None, help="paper | von_mises | principal"),
+    seed: Optional[int] = Opt(None), strength_disorder: Optional[str] = Opt(None),
+    shape_disorder: Optional[str] = Opt(None), duration: Optional[str] = Opt(None),
+    dt: Optional[str] = Opt(None), sample_interval: Optional[str] = Opt(None),
+    free_fragments: Optional[bool] = Opt(None, "--free-fragments/--frozen-fragments"),
+    output: Optional[Path] = Opt(None, help="folder for summary.json, trajectory.h5, VTK files, movie"),
+    movie: bool = Opt(False, help="also write cascade.mp4 and cascade.gif into --output"),
+    as_json: bool = Opt(False, "--json", help="print a machine-readable summary"),
+) -> None:
+    """One experiment: twist, bend until the first fracture (replay --end-distance or predict
+    --critical-stress), then the cascade."""
+    given = dict(locals())
+    settings = resolve(RUN_SETTINGS, given, load_config(config))
+    result = run_experiment(settings)
+    summary = result.summary()
+    if output is not None:
+        summary["files"] = write_run_outputs(result, settings, output, movie)
+    emit(summary, as_json, "rodbreak run")
+
+
+def run_experiment(settings: dict):
+    """The cascade of the settings' experiment (replay if end-distance is set, else predict)."""
+    from .protocols import TwistThenBend
+
+    mat = material_from(settings)
+    options = {"duration": settings["duration"], "dt": settings["dt"],
+               "sample_interval": settings["sample-interval"], "seed": settings["seed"],
+               "strength_disorder": settings["strength-disorder"],
+               "shape_disorder": settings["shape-disorder"],
+               "freeze_fragments": not settings["free-fragments"]}
+    replay = settings["end-distance"] is not None
+    experiment = TwistThenBend(mat, twist=settings["twist"], end_distance=settings["end-distance"],
+                               critical_stress=None if replay else settings["critical-stress"],
+                               min_fragment_length=settings["min-fragment-length"],
+                               n_elements=settings["elements"], criterion=settings["criterion"],
+                               cascade=options)
+    return experiment.run()
+
+
+def write_run_outputs(result, settings: dict, folder: Path, movie: bool) -> list[str]:
+    """summary.json, trajectory.h5 and a VTK series (and movies) of a cascade into folder."""
+    from . import io
+
+    folder.mkdir(parents=True, exist_ok=True)
+    files = []
+    summary_path = folder / "summary.json"
+    with io.atomic_write(summary_path, "w") as fh:
+        json.dump(result.summary(), fh, indent=2, default=_json_default)
+    files.append(str(summary_path))
+    files.append(str(io.save_trajectory(result, folder / "trajectory.h5", parameters=settings)))
+    files.append(str(io.write_vtk_series(result, folder / "vtk")))
+    if movie:
+        from .movie import write_movie
+
+        for name in ("cascade.mp4", "cascade.gif"):
+            files.append(str(write_movie(result, folder / name)))
+    return files
+
+
+@app.command()
+def shape(
+    config: Optional[Path] = Opt(None, help="TOML file with any of the settings below"),
+    end_distance: Optional[str] = Opt(None, help="end-to-end distance, e.g. '18cm'"),
+    twist: Optional[str] = Opt(None, help="total twist, e.g. '270deg'"),
+    elements: Optional[int] = Opt(None), material: Optional[str] = Opt(None),
+    length: Optional[str] = Opt(None), radius: Optional[str] = Opt(None),
+    density: Optional[str] = Opt(None), youngs_modulus: Optional[str] = Opt(None),
+    poisson_ratio: Optional[str] = Opt(None), twist_damping: Optional[str] = Opt(None),
+    critical_stress: Optional[str] = Opt(None), criterion: Optional[str] = Opt(None),
+    figure: Optional[Path] = Opt(None, help="write a figure of the shape (.png or .pdf)"),
+    as_json: bool = Opt(False, "--json", help="print a machine-readable summary"),
+) -> None:
+    """The equilibrium of a rod twisted by --twist with its ends --end-distance apart."""
+    from .statics import equilibrium
+
+    settings = resolve(SHAPE_SETTINGS, dict(locals()), load_config(config))
+    if settings["end-distance"] is None:
+        raise UserError("--end-distance is required (e.g. '18cm')")
+    eq = equilibrium(material_from(settings), settings["end-distance"], settings["twist"],
+                     n_elements=settings["elements"], criterion=settings["criterion"])
+    payload = {"kappa_max_per_m": eq.kappa_max, "end_distance_m": eq.end_distance,
+               "twist_rad": eq.twist, "energy_j": eq.energy, "end_force_n": eq.end_force,
+               "end_torque_n_m": eq.end_torque, "peak_stress_pa": eq.peak_stress,
+               "iterations": eq.iterations, "residual": eq.residual}
+    if figure is not None:
+        from .plots import plot_equilibrium, save_figure
+
+        payload["files"] = [str(p) for p in _as_list(save_figure(plot_equilibrium(eq), figure))]
+    emit(payload, as_json, "rodbreak shape")
+
+
+def _as_list(value) -> list:
+    """A value or a list of values as a list."""
+    return list(value) if isinstance(value, (list, tuple)) else [value]
+
+
+# --- entry point --------------------------------------------------------------------------
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the command line; user errors give one line on stderr and exit code 2."""
+    from .dynamics import SimulationError
+    from .statics import StaticsError
+
+    try:
+        app(args=argv, standalone_mode=False)
+    except (UserError, ParameterError, StaticsError, SimulationError) as exc:
+        return _fail(str(exc))
+    except OSError as exc:
+        return _fail(f"{exc.strerror or exc}: {exc.filename}" if exc.filename else str(exc))
+    except SystemExit as exc:  # typer.Exit inside commands
+        return int(exc.code or 0)
+    except Exception as exc:  # click's usage errors (typer may vendor click) and the unexpected
+        if hasattr(exc, "show") and isinstance(getattr(exc, "exit_code", None), int):
+            exc.show()
+            return exc.exit_code
+        if type(exc).__name__ == "Abort":
+            return 130
+        raise
+    return 0
+
+
+def _fail(message: str) -> int:
+    """Print an error line (and the traceback with --verbose); return exit code 2."""
+    if STATE["verbose"]:
+        traceback.print_exc()
+    typer.echo(f"rodbreak: error: {message.splitlines()[0] if message else 'failed'}", err=True)
+    return 2
+
+
+__all__ = ["app", "main", "resolve", "RUN_SETTINGS", "SHAPE_SETTINGS"]
