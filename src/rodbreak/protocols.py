@@ -15,7 +15,7 @@ from .boundary import Free, Hinged
 from .cascade import CascadeResult, run_cascade
 from .dynamics import DynamicsResult, simulate
 from .material import Material, ParameterError, preset, require_nonnegative, require_positive
-from .statics import equilibrium, fracture_end_distance
+from .statics import end_distance_derivative, equilibrium, fracture_end_distance
 
 
 @dataclass(frozen=True)
@@ -100,11 +100,10 @@ class Quench:
         d_switch = min(d_fracture + speed * lead * period, mat.length * (1.0 - 1e-4))
         eq = equilibrium(mat, d_switch, self.twist, initial=eq_f, criterion=self.criterion)
         rod = eq.rod.copy()
-        # quasi-static velocity field: the shape's change with D times dD/dt = -speed
-        delta = 1e-6 * mat.length
-        nearby = equilibrium(mat, d_switch - delta, self.twist, initial=eq, criterion=self.criterion)
-        rod.velocities[:] = (nearby.positions - eq.positions) / delta * speed
-        rod.twist_rate[:] = (nearby.rod.twist - eq.rod.twist) / delta * speed
+        # quasi-static velocity field: the shape's change along the branch times dD/dt = -speed
+        dx_dd, dtheta_dd = end_distance_derivative(eq)
+        rod.velocities[:] = -speed * dx_dd
+        rod.twist_rate[:] = -speed * dtheta_dd
         boundary = (Hinged("start", velocity=(0.5 * speed, 0.0, 0.0), twist_angle=0.0),
                     Hinged("end", velocity=(-0.5 * speed, 0.0, 0.0), twist_angle=self.twist))
         rod.velocities += np.array([0.5 * speed, 0.0, 0.0])  # both ends move, at +-speed / 2
