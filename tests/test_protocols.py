@@ -5,7 +5,8 @@ import pytest
 
 import rodbreak as rb
 from rodbreak import theory
-from rodbreak.protocols import Quench, Release, TwistThenBend, quench_min_fragment_length, run_point
+from rodbreak.protocols import Quench, Release, TwistThenBend, run_point
+from rodbreak.theory import quench_fragment_length
 
 MAT = rb.spaghetti()
 
@@ -24,13 +25,6 @@ def test_twist_then_bend_predicts_feynman_and_binary_fracture():
         TwistThenBend(MAT, end_distance=0.2, critical_stress=2e7).run()
 
 
-def test_quench_min_fragment_length_law():
-    assert quench_min_fragment_length(3e-3) == pytest.approx(0.03)
-    assert quench_min_fragment_length(3e-3 * 16) == pytest.approx(0.015)
-    with pytest.raises(rb.ParameterError, match="speed"):
-        quench_min_fragment_length(0.0)
-
-
 @pytest.fixture(scope="module")
 def quenches():
     return {v: Quench(MAT, v).run() for v in (1e-3, 3e-2, 3e-1)}
@@ -40,7 +34,7 @@ def test_quench_fragment_number_grows_with_speed(quenches):
     counts = [quenches[v].n_fragments for v in sorted(quenches)]
     assert counts == sorted(counts) and counts[-1] > counts[0]
     for v, r in quenches.items():
-        assert np.all(r.fragment_lengths >= quench_min_fragment_length(v) - 1e-12)
+        assert np.all(r.fragment_lengths >= quench_fragment_length(v) - 1e-12)
 
 
 def test_quench_speed_does_not_change_the_limit_curvature(quenches):

@@ -15,6 +15,7 @@ from .boundary import Free, Hinged
 from .cascade import CascadeResult, run_cascade
 from .dynamics import DynamicsResult, simulate
 from .material import Material, ParameterError, preset, require_nonnegative, require_positive
+from .theory import kinetic_to_bending_ratio, quench_fragment_length
 from .statics import end_distance_derivative, equilibrium, fracture_end_distance
 
 
@@ -54,12 +55,6 @@ class TwistThenBend:
         return result
 
 
-def quench_min_fragment_length(speed: float, lambda0: float = 0.03, v0: float = 3e-3) -> float:
-    """lambda(v) = lambda0 (v / v0)^(-1/4) [m] (paper Fig. 2d), speed and v0 in m/s."""
-    return require_positive("lambda0", lambda0, "m") * (
-        require_positive("speed", speed, "m/s") / require_positive("v0", v0, "m/s")) ** -0.25
-
-
 @dataclass(frozen=True)
 class Quench:
     """Move the ends together at relative speed `speed` [m/s] (each end at speed / 2) until the rod
@@ -91,7 +86,7 @@ class Quench:
         mat = self.material
         speed = require_positive("speed", self.speed, "m/s")
         lead = require_nonnegative("lead_periods", self.lead_periods)
-        lam = (quench_min_fragment_length(speed, self.lambda0, self.v0)
+        lam = (float(quench_fragment_length(speed, self.lambda0, self.v0))
                if self.min_fragment_length is None else self.min_fragment_length)
         sigma_c = _sigma_c(mat, self.critical_stress)
         d_fracture, eq_f = fracture_end_distance(mat, sigma_c, self.twist, criterion=self.criterion,
@@ -111,13 +106,11 @@ class Quench:
         duration = (d_switch - d_fracture) / speed * 1.5 + options.pop("duration", 2e-3)
         result = run_cascade(rod, boundary, sigma_c, lam, criterion=self.criterion,
                              duration=duration, **options)
-        kinetic = 0.5 * mat.mass_per_length * speed ** 2
-        elastic = mat.bending_stiffness * eq.kappa_max ** 2
         first = result.events[0].time if result.events else float("nan")
         result.settings.update(protocol="quench", speed=speed, twist=self.twist,
                                end_distance=d_switch - speed * first if result.events else None,
                                quasi_static_end_distance=d_fracture, switch_end_distance=d_switch,
-                               kinetic_to_elastic=kinetic / elastic if elastic > 0 else math.inf)
+                               kinetic_to_elastic=float(kinetic_to_bending_ratio(mat, speed, eq.kappa_max)))
         return result
 
 
@@ -244,4 +237,4 @@ def run_point(params: dict) -> dict:
             "last_fracture_s": result.events[-1].time if result.events else None}
 
 
-__all__ = ["TwistThenBend", "Quench", "Release", "quench_min_fragment_length", "run_point"]
+__all__ = ["TwistThenBend", "Quench", "Release", "ReleaseResult", "run_point"]

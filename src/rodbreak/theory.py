@@ -1,10 +1,19 @@
-"""The paper's analytic time scales and estimates (text around Eq. 6); SI units."""
+"""The paper's analytic predictions; SI units.
+
+Time scales (text around Eq. 6) and their ratios; critical curves kappa_c(Tw) of Eqs. 3-5 and
+the pure-torsion yield twist; the binary-fracture line (Eq. 7) and its onset twist; quench
+scalings lambda ~ v^(-1/4), N ~ v^(1/4) (Fig. 2d,e) and the energy-density estimates E_K, E_P.
+"""
 
 from __future__ import annotations
 
 import math
 
-from .material import Material, require_nonnegative, require_positive
+import numpy as np
+from scipy.optimize import brentq
+
+from .fracture import critical_curvature, yield_twist_density
+from .material import Material, ParameterError, require_nonnegative, require_positive
 
 
 def twist_front_time(material: Material, distance: float) -> float:
@@ -40,3 +49,207 @@ def bending_packet_time(material: Material, min_fragment_length: float,
     distance = min_fragment_length if distance is None else distance
     speed = bending_group_speed(material, bending_wavenumber(min_fragment_length))
     return require_nonnegative("distance", distance, "m") / speed
+
+
+# =======================================================================================
+# Critical-stress curves (Eqs. 3-5) against total twist Tw, and pure-torsion yield.
+#
+# The rod is assumed in a steady state with uniform twist density Tw / L. Beyond the
+# pure-torsion yield twist (|Tw| > yield_twist) twist alone exceeds sigma_c and no curvature
+# is critical: critical_curve returns NaN there (it does not raise), so that a curve can be
+# drawn over any twist grid.
+# =======================================================================================
+
+#: The paper's C = max post-fracture curvature / kappa_c (text before Eq. 7).
+PAPER_C = 1.5
+#: Quench reference point: lambda_0 = 3 cm measured at v_0 = 3 mm/s, zero twist [m], [m/s].
+REFERENCE_FRAGMENT_LENGTH = 0.03
+REFERENCE_SPEED = 3e-3
+
+
+def _finite_array(name: str, values, unit: str) -> np.ndarray:
+    """values as a float array; ParameterError unless all finite."""
+    array = np.asarray(values, dtype=float)
+    if not np.all(np.isfinite(array)):
+        raise ParameterError(f"{name} must be finite ({unit}), got {values!r}")
+    return array
+
+
+def _require_C(C: float) -> float:
+    """C as a float; ParameterError unless C > 1 (Eq. 7 needs sqrt(C^2 - 1))."""
+    C = float(C)
+    if not np.isfinite(C) or C <= 1.0:
+        raise ParameterError(f"C must be > 1 (finite), got {C!r}")
+    return C
+
+
+def yield_twist(material: Material, sigma_c: float | None = None, criterion: str = "paper") -> float:
+    """Pure-torsion yield twist Tw_yield = yield_twist_density * L [rad] (about 2 pi for spaghetti)."""
+    return yield_twist_density(sigma_c, material, criterion) * material.length
+
+
+def critical_curve(twist, material: Material, sigma_c: float | None = None,
+                   criterion: str = "paper") -> np.ndarray:
+    """kappa_c [1/m] against total twist Tw [rad] (any shape, same shape out) for Eq. 3 ("paper"),
+    Eq. 4 ("von_mises") or Eq. 5 ("principal"); NaN where |Tw| exceeds the yield twist."""
+    twist = _finite_array("twist", twist, "rad")
+    tw_yield = yield_twist(material, sigma_c, criterion)
+    inside = np.abs(twist) <= tw_yield
+    kappa = np.full(twist.shape, np.nan)
+    density = twist[inside] / material.length
+    kappa[inside] = [critical_curvature(sigma_c, tw, material, criterion) for tw in density.ravel()]
+    return kappa
+
+
+# =======================================================================================
+# Binary fracture (Eq. 7): after the first fracture twist dissipates and the curvature
+# reaches C kappa_c; no second fracture if E^2 r^2 C^2 kappa_c^2 / 4 < sigma_c^2. Eliminating
+# sigma_c with Eq. 3 gives kappa_c < Tw / (sqrt(2) L (1 + nu) sqrt(C^2 - 1)), a straight line
+# in the (Tw, kappa_c) plane independent of sigma_c. It meets the Eq. 3 ellipse at
+# Tw* = Tw_yield sqrt(C^2 - 1) / C (about 269 degrees for spaghetti with C = 1.5).
+# =======================================================================================
+
+
+def binary_curvature_limit(twist, material: Material, C: float = PAPER_C) -> np.ndarray:
+    """Eq. 7 right-hand side Tw / (sqrt(2) L (1 + nu) sqrt(C^2 - 1)) [1/m] for |Tw| [rad] (any shape)."""
+    twist = np.abs(_finite_array("twist", twist, "rad"))
+    C = _require_C(C)
+    return twist / (np.sqrt(2.0) * material.length * (1.0 + material.poisson_ratio) * np.sqrt(C * C - 1.0))
+
+
+def is_binary(kappa_c, twist, material: Material, C: float = PAPER_C) -> np.ndarray:
+    """Eq. 7 predicate: True where a first fracture at kappa_c [1/m] and Tw [rad] leaves two pieces (broadcast shape)."""
+    kappa_c = np.abs(_finite_array("kappa_c", kappa_c, "1/m"))
+    return kappa_c < binary_curvature_limit(twist, material, C)
+
+
+def binary_onset_twist(material: Material, sigma_c: float | None = None, C: float = PAPER_C,
+                       criterion: str = "paper") -> float:
+    """Smallest twist Tw [rad] at which the Eq. 7 line meets the critical curve (binary fracture above it)."""
+    C = _require_C(C)
+    tw_yield = yield_twist(material, sigma_c, criterion)
+
+    def gap(tw: float) -> float:
+        kappa = critical_curvature(sigma_c, tw / material.length, material, criterion)
+        return kappa - float(binary_curvature_limit(tw, material, C))
+
+    # gap(0) = kappa_c(0) > 0 and gap(Tw_yield) = -line < 0; each critical curve decreases in Tw
+    return brentq(gap, 0.0, tw_yield, xtol=1e-12 * tw_yield, rtol=1e-12)
+
+
+# =======================================================================================
+# Time-scale comparisons (Eq. 6 and the text around it). The twist front T_theta^0, the
+# damped twist front T_theta^l and the bending packet times come from the functions above;
+# these are the paper's closed-form ratios between them.
+# =======================================================================================
+
+
+def _poisson_factor(material: Material) -> float:
+    """[1 / (2 (1 + nu))]^(1/2) = sqrt(mu / E), the factor of Eq. 6."""
+    return math.sqrt(1.0 / (2.0 * (1.0 + material.poisson_ratio)))
+
+
+def front_time_ratio(material: Material, min_fragment_length: float) -> float:
+    """Eq. 6a: T_b^0 / T_theta^0 = lambda_0 / (2 pi r) [1 / (2 (1 + nu))]^(1/2) (dimensionless; lambda_0 [m])."""
+    lam = require_positive("min_fragment_length", min_fragment_length, "m")
+    return lam / (2.0 * math.pi * material.radius) * _poisson_factor(material)
+
+
+def diffusion_time_ratio_bound(material: Material, min_fragment_length: float, distance: float,
+                               twist_damping: float | None = None) -> float:
+    """Eq. 6b: lower bound of T_b^l / T_theta^l for travel distance l [m] (dimensionless).
+
+    With twist_damping None the paper's critical b = pi c_theta / L is used, giving
+    L lambda_0 / (2 pi^2 l r) [1 / (2 (1 + nu))]^(1/2); with b [1/s] given, the bound is
+    T_k0^l / (b l^2 / c_theta^2) = lambda_0 c_theta^2 / (2 pi r l b) sqrt(rho / E).
+    """
+    lam = require_positive("min_fragment_length", min_fragment_length, "m")
+    ell = require_positive("distance", distance, "m")
+    if twist_damping is None:
+        return material.length * lam / (2.0 * math.pi ** 2 * ell * material.radius) * _poisson_factor(material)
+    b = require_positive("twist_damping", twist_damping, "1/s")
+    c_theta = material.twist_wave_speed
+    return lam * c_theta ** 2 / (2.0 * math.pi * material.radius * ell * b) / material.axial_wave_speed
+
+
+def dissipation_time_ratio(material: Material, min_fragment_length: float) -> float:
+    """T_theta^diss / T_b^0 = (L / c_theta) / ((lambda_0^2 / 2 pi r) sqrt(rho / E)) (dimensionless; paper: about 2)."""
+    return twist_dissipation_time(material) / bending_packet_time(material, min_fragment_length)
+
+
+def time_scales(material: Material, min_fragment_length: float | None = None) -> dict[str, float]:
+    """The paper's time scales [s] and ratios for lambda_0 [m] (default: the material's, else 3 cm), as a flat dict."""
+    if min_fragment_length is None:
+        min_fragment_length = material.min_fragment_length or REFERENCE_FRAGMENT_LENGTH
+    lam = require_positive("min_fragment_length", min_fragment_length, "m")
+    half = material.length / 2.0
+    return {
+        "min_fragment_length_m": lam,
+        "twist_front_time_s": twist_front_time(material, lam),
+        "bending_packet_time_s": bending_packet_time(material, lam),
+        "twist_dissipation_time_s": twist_dissipation_time(material),
+        "twist_diffusion_time_half_length_s": twist_diffusion_time(material, half),
+        "bending_packet_time_half_length_s": bending_packet_time(material, lam, half),
+        "front_time_ratio": front_time_ratio(material, lam),
+        "diffusion_time_ratio_bound_half_length": diffusion_time_ratio_bound(material, lam, half),
+        "diffusion_time_ratio_bound_half_length_material_b":
+            diffusion_time_ratio_bound(material, lam, half, material.twist_damping)
+            if material.twist_damping > 0 else math.inf,
+        "dissipation_time_ratio": dissipation_time_ratio(material, lam),
+    }
+
+
+# =======================================================================================
+# Quench (Fig. 2d,e): lambda ~ v^(-1/4) from balancing the overdamped force F ~ v against the
+# bending energy density of mode k (~ k^4), with k ~ 1 / lambda; N ~ 1 / lambda (Grady) gives
+# N ~ v^(1/4). The prefactor of N is not fixed by the paper: by default rodbreak takes
+# N_0 = L / lambda_0, i.e. N(v) lambda(v) = L (the most pieces no shorter than lambda; an
+# upper bound: the paper measures fewer than 3 pieces at 1 mm/s). Pass a measured N_0.
+# =======================================================================================
+
+
+def _positive_array(name: str, values, unit: str) -> np.ndarray:
+    """values as a float array; ParameterError unless all finite and > 0."""
+    array = _finite_array(name, values, unit)
+    if np.any(array <= 0.0):
+        raise ParameterError(f"{name} must be > 0 {unit}, got {values!r}")
+    return array
+
+
+def quench_fragment_length(speed, reference_length: float = REFERENCE_FRAGMENT_LENGTH,
+                           reference_speed: float = REFERENCE_SPEED) -> np.ndarray:
+    """lambda(v) = lambda_0 (v / v_0)^(-1/4) [m] for quench speeds v [m/s] (any shape)."""
+    speed = _positive_array("speed", speed, "m/s")
+    lam0 = require_positive("reference_length", reference_length, "m")
+    v0 = require_positive("reference_speed", reference_speed, "m/s")
+    return lam0 * (speed / v0) ** -0.25
+
+
+def quench_fragment_number(speed, reference_number: float | None = None, *, length: float = 0.24,
+                           reference_length: float = REFERENCE_FRAGMENT_LENGTH,
+                           reference_speed: float = REFERENCE_SPEED) -> np.ndarray:
+    """N(v) = N_0 (v / v_0)^(1/4) for speeds v [m/s] (any shape); N_0 defaults to length / reference_length [m / m]."""
+    speed = _positive_array("speed", speed, "m/s")
+    if reference_number is None:
+        reference_number = require_positive("length", length, "m") / require_positive(
+            "reference_length", reference_length, "m")
+    n0 = require_positive("reference_number", reference_number)
+    v0 = require_positive("reference_speed", reference_speed, "m/s")
+    return n0 * (speed / v0) ** 0.25
+
+
+def kinetic_energy_density(material: Material, speed) -> np.ndarray:
+    """E_K = rho A v^2 / 2 [J/m] for end speeds v [m/s] (any shape)."""
+    speed = _finite_array("speed", speed, "m/s")
+    return 0.5 * material.mass_per_length * speed ** 2
+
+
+def bending_energy_density(material: Material, curvature) -> np.ndarray:
+    """E_P = EI kappa^2 [J/m] for curvature kappa [1/m] (any shape): the paper's estimate (twice the elastic EI kappa^2 / 2)."""
+    curvature = _finite_array("curvature", curvature, "1/m")
+    return material.bending_stiffness * curvature ** 2
+
+
+def kinetic_to_bending_ratio(material: Material, speed, curvature) -> np.ndarray:
+    """E_K / E_P = rho A v^2 / (2 EI kappa^2) for v [m/s], kappa [1/m] (broadcast); inertia matters when not << 1."""
+    return kinetic_energy_density(material, speed) / bending_energy_density(material, curvature)
