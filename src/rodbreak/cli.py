@@ -242,8 +242,10 @@ def write_run_outputs(result, settings: dict, folder: Path, movie: bool) -> list
     with io.atomic_write(summary_path, "w") as fh:
         json.dump(result.summary(), fh, indent=2, default=_json_default)
     files.append(str(summary_path))
-    files.append(str(io.save_trajectory(result, folder / "trajectory.h5", parameters=settings)))
-    files.append(str(io.write_vtk_series(result, folder / "vtk")))
+    attrs = {f"cli_{key.replace('-', '_')}": value for key, value in settings.items()}
+    files.append(str(io.save_trajectory(result, folder / "trajectory.h5", seed=settings.get("seed"),
+                                        attrs=attrs)))
+    files.append(str(io.write_vtk_series(result, folder / "vtk" / "cascade.pvd")))
     if movie:
         from .movie import write_movie
 
