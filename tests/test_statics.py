@@ -281,3 +281,21 @@ def test_end_distance_derivative_matches_finite_differences():
     assert np.max(np.abs(fd - dx)) < 1e-6 * np.max(np.abs(dx))
     assert np.max(np.abs((plus.rod.twist - minus.rod.twist) / (2 * delta) - dtheta)) < 1e-5 * np.max(np.abs(dtheta))
     assert dx[-1, 0] == 1.0 and np.all(dx[0] == 0.0)
+
+
+def test_loaded_equilibrium_follows_the_loading_history():
+    # at 360 degrees the twisted rod holds two stable shapes at one D; twisting nearly straight and
+    # then bending (the experiment) stays on the near-planar branch until it is lost, then snaps
+    from rodbreak.statics import equilibrium, loaded_equilibrium, loading_path
+
+    mat = rb.spaghetti()
+    tw = 2 * np.pi
+    on_branch = loaded_equilibrium(mat, 0.2, tw)
+    fine = loading_path(mat, tw, end_distances=64, d_min=0.2).equilibria[-1]
+    assert on_branch.stable and on_branch.out_of_plane < 0.01
+    np.testing.assert_allclose(on_branch.kappa_max, fine.kappa_max, rtol=1e-6)
+    snapped = loaded_equilibrium(mat, 0.17, tw)
+    assert snapped.stable and snapped.out_of_plane > 0.03
+    assert snapped.kappa_max > on_branch.kappa_max
+    flat = loaded_equilibrium(mat, 0.2, 0.0)
+    np.testing.assert_allclose(flat.kappa_max, equilibrium(mat, 0.2, 0.0).kappa_max, rtol=1e-12)

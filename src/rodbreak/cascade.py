@@ -363,10 +363,10 @@ def replay(material, end_distance: float, twist: float = 0.0, *,
     """Replay an experiment: the rod twisted by Tw [rad] broke at end distance D [m]; its
     equilibrium there is on the point of fracture (sigma_c = its peak stress, the paper's
     simulations). options go to run_cascade (duration, dt, seed, disorder, ...)."""
-    from .statics import equilibrium
+    from .statics import loaded_equilibrium
 
     lam = _lambda(material, min_fragment_length)
-    eq = equilibrium(material, end_distance, twist, n_elements=n_elements, criterion=criterion)
+    eq = loaded_equilibrium(material, end_distance, twist, n_elements=n_elements, criterion=criterion)
     result = run_cascade(eq.rod, eq.boundary, "replay", lam, criterion=criterion, **options)
     result.settings.update(end_distance=eq.end_distance, twist=twist, mode="replay")
     return result

@@ -16,7 +16,8 @@ from .cascade import CascadeResult, run_cascade
 from .dynamics import DynamicsResult, simulate
 from .material import Material, ParameterError, preset, require_nonnegative, require_positive
 from .theory import kinetic_to_bending_ratio, quench_fragment_length
-from .statics import end_distance_derivative, equilibrium, fracture_end_distance
+from .statics import (end_distance_derivative, equilibrium, fracture_end_distance,
+                      loaded_equilibrium)
 
 
 @dataclass(frozen=True)
@@ -41,8 +42,8 @@ class TwistThenBend:
             raise ParameterError("give end_distance (replay) or critical_stress (predict), not both")
         lam = _lambda(self.material, self.min_fragment_length)
         if self.end_distance is not None:
-            eq = equilibrium(self.material, self.end_distance, self.twist,
-                             n_elements=self.n_elements, criterion=self.criterion)
+            eq = loaded_equilibrium(self.material, self.end_distance, self.twist,
+                                    n_elements=self.n_elements, criterion=self.criterion)
             sigma, mode = "replay", "replay"
         else:
             _, eq = fracture_end_distance(self.material, self.critical_stress, self.twist,
@@ -150,7 +151,7 @@ class Release:
 
     def run(self) -> ReleaseResult:
         """Equilibrium, the cut, then dynamics."""
-        eq = equilibrium(self.material, self.end_distance, self.twist, n_elements=self.n_elements)
+        eq = loaded_equilibrium(self.material, self.end_distance, self.twist, n_elements=self.n_elements)
         length = self.material.length
         position = length / 2 if self.position is None else float(self.position)
         if not 0.0 < position <= length:

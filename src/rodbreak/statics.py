@@ -39,7 +39,7 @@ from .rod import Rod, check_elements
 
 DEFAULT_ELEMENTS = 50
 DEFAULT_TOL = 1e-8           # dimensionless residual, see module docstring
-DEFAULT_MAX_ITER = 100
+DEFAULT_MAX_ITER = 300       # hard cases (stepping off a lost branch) need a few hundred
 STRAIGHT = 1e-9              # a shape deflected less than this times L counts as straight
 MAX_SHIFTS = 40              # Levenberg-Marquardt shift increases per Newton iteration
 MIN_SHIFT = 1e-6             # first non-zero shift, relative to diag|H|
@@ -607,10 +607,29 @@ def equilibrium(material: Material, end_distance: float, twist: float = 0.0,
                    point.energy, point.force, stable)
 
 
+def loaded_equilibrium(material: Material, end_distance: float, twist: float = 0.0,
+                       n_elements: int | None = None, criterion: str = "paper",
+                       n_steps: int = 16) -> Equilibrium:
+    """The equilibrium an experiment reaches at end distance D [m]: twisted by Tw [rad] nearly
+    straight, then bent in n_steps of continuation (a twisted rod can hold two stable shapes at
+    one D, and the loading history picks one); where the branch is lost on the way, the state the
+    rod snaps to, solved afresh at D. At zero twist the elastica start is on the branch already."""
+    d = check_end_distance(end_distance, material.length)
+    twist = check_twist(twist)
+    if twist == 0.0 or d >= 0.999 * material.length:
+        return equilibrium(material, d, twist, n_elements=n_elements, criterion=criterion)
+    try:
+        path = loading_path(material, twist, end_distances=n_steps, d_min=d,
+                            n_elements=n_elements, criterion=criterion)
+        return path.equilibria[-1]
+    except StaticsError:
+        return equilibrium(material, d, twist, n_elements=n_elements, criterion=criterion)
+
+
 def critical_curvature_at(material: Material, end_distance: float, twist: float = 0.0,
                           n_elements: int | None = None) -> float:
-    """kappa_max [1/m] of the equilibrium at end distance D [m] and twist Tw [rad] (maps a measured D at fracture to kappa_c)."""
-    return equilibrium(material, end_distance, twist, n_elements=n_elements).kappa_max
+    """kappa_max [1/m] of the loaded equilibrium at end distance D [m] and twist Tw [rad] (maps a measured D at fracture to kappa_c)."""
+    return loaded_equilibrium(material, end_distance, twist, n_elements=n_elements).kappa_max
 
 
 def end_distance_derivative(eq: Equilibrium) -> tuple[np.ndarray, np.ndarray]:
