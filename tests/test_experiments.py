@@ -1,0 +1,51 @@
+"""Experiments end to end: sweeps of the protocols into the paper's phase diagram and quench scaling."""
+
+import numpy as np
+import pytest
+
+import rodbreak as rb
+from rodbreak import analysis, theory
+from rodbreak.sweep import ensemble_points, grid_points, run_sweep
+
+MAT = rb.spaghetti()
+
+
+@pytest.fixture(scope="module")
+def phase_table(tmp_path_factory):
+    points = grid_points(protocol=["twist"], twist=list(np.radians([0, 90, 180, 250, 300, 345])),
+                         end_distance=[0.17, 0.19, 0.21, 0.225, 0.235], min_fragment_length=[0.03])
+    return run_sweep("rodbreak.protocols:run_point", points, tmp_path_factory.mktemp("phase"),
+                     workers=2, progress=False)
+
+
+def test_phase_diagram_binary_at_large_twist_and_theory_line_separates(phase_table):
+    table = phase_table
+    assert (table["status"] == "ok").all()
+    small_twist = table[table["twist"] < np.radians(100)]
+    assert (small_twist["n_fragments"] >= 3).all()  # Feynman at small twist
+    # at large twist a rod of the paper's sigma_c breaks barely bent: binary there (Fig. 1e)
+    large_twist = table[(table["twist"] > np.radians(290)) & (table["end_distance"] >= 0.21)]
+    assert len(large_twist) == 6 and (large_twist["n_fragments"] == 2).all()
+    # the Eq. 7 line with C measured in the same sweep separates binary from the rest (Fig. 1e)
+    C = analysis.estimate_C(table)
+    assert 1.4 < C.value < 1.65
+    predicted = table["kappa_c_per_m"] < theory.binary_curvature_limit(table["twist"], MAT, C.value)
+    actual = table["n_fragments"] == 2
+    assert predicted.sum() >= 5 and (~predicted).sum() >= 5
+    assert (predicted == actual).mean() >= 0.9
+    diagram = analysis.phase_diagram(table, twist="twist", kappa="kappa_c_per_m",
+                                     fragments="n_fragments", twist_bins=3, kappa_bins=3)
+    assert diagram["count"].sum() == len(table)
+
+
+def test_quench_sweep_fragment_number_grows_with_speed(tmp_path):
+    speeds = [1e-3, 2e-2, 4e-1]
+    points = ensemble_points(grid_points(protocol=["quench"], speed=speeds), 2, seed=5,
+                             distributions={"strength_disorder": ("fixed", 0.01)})
+    table = run_sweep("rodbreak.protocols:run_point", points, tmp_path, workers=2, progress=False)
+    assert (table["status"] == "ok").all()
+    mean_n = table.groupby("speed")["n_fragments"].mean()
+    assert list(mean_n.index) == sorted(speeds)
+    assert np.all(np.diff(mean_n.values) > 0)
+    fit = analysis.fit_power_law(mean_n.index.values, mean_n.values)
+    assert 0.05 < fit.exponent < 0.5  # the paper's asymptote is 1/4
