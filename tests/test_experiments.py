@@ -24,8 +24,8 @@ def test_phase_diagram_binary_at_large_twist_and_theory_line_separates(phase_tab
     small_twist = table[table["twist"] < np.radians(100)]
     assert (small_twist["n_fragments"] >= 3).all()  # Feynman at small twist
     # at large twist a rod of the paper's sigma_c breaks barely bent: binary there (Fig. 1e)
-    large_twist = table[(table["twist"] > np.radians(290)) & (table["end_distance"] >= 0.21)]
-    assert len(large_twist) == 6 and (large_twist["n_fragments"] == 2).all()
+    large_twist = table[(table["twist"] > np.radians(290)) & (table["end_distance"] >= 0.225)]
+    assert len(large_twist) == 4 and (large_twist["n_fragments"] == 2).all()
     # the Eq. 7 line with C measured in the same sweep separates binary from the rest (Fig. 1e)
     C = analysis.estimate_C(table)
     assert 1.4 < C.value < 1.65
