@@ -363,6 +363,156 @@ def calibrate(
             console.print(mapped.to_string(index=False))
 
 
+#: unit kind of each setting a sweep point may carry (protocols.run_point's keys)
+POINT_KINDS = {
+    "twist": "angle", "end_distance": "length", "sigma_c": "stress", "speed": "speed",
+    "min_fragment_length": "length", "length": "length", "radius": "length", "density": "density",
+    "youngs_modulus": "stress", "poisson_ratio": "dimensionless", "twist_damping": "rate",
+    "critical_stress": "stress", "duration": "time", "dt": "time",
+    "strength_disorder": "dimensionless", "shape_disorder": "length", "lambda0": "length",
+    "v0": "speed", "lead_periods": "dimensionless", "n_elements": "int", "criterion": "str",
+    "material": "str", "freeze_fragments": "bool",
+}
+SWEEP_SECTIONS = ("protocol", "samples", "seed", "grid", "fixed", "distributions")
+
+
+def _point_value(name: str, value):
+    """One sweep setting in SI (units parsed with pint)."""
+    if name not in POINT_KINDS:
+        raise UserError(f"sweep config: unknown setting {name!r}; valid: {', '.join(POINT_KINDS)}")
+    kind = POINT_KINDS[name]
+    if kind in ("str", "bool", "int"):
+        return convert(name, Setting(kind), value)
+    return parse_quantity(value, kind, name)
+
+
+def sweep_points(config: dict) -> list[dict]:
+    """The points of a sweep config: protocol, [grid] axes (lists or 'a:b:n' ranges), [fixed]
+    settings, samples per grid point with [distributions] (normal/lognormal/uniform/fixed) and a seed."""
+    from .sweep import ensemble_points, grid_points
+    from .units import parse_range
+
+    config = {str(k).replace("-", "_"): v for k, v in config.items()}
+    unknown = sorted(set(config) - set(SWEEP_SECTIONS))
+    if unknown:
+        raise UserError(f"sweep config: unknown key(s) {', '.join(unknown)}; valid: {', '.join(SWEEP_SECTIONS)}")
+    axes = {"protocol": [str(config.get("protocol", "twist"))]}
+    for name, values in dict(config.get("grid", {})).items():
+        name = name.replace("-", "_")
+        if isinstance(values, str) and POINT_KINDS.get(name) not in (None, "str", "bool", "int"):
+            axes[name] = parse_range(values, POINT_KINDS[name], name)
+        else:
+            axes[name] = [_point_value(name, v) for v in (values if isinstance(values, list) else [values])]
+    for name, value in dict(config.get("fixed", {})).items():
+        axes[name.replace("-", "_")] = [_point_value(name.replace("-", "_"), value)]
+    points = grid_points(**axes)
+    distributions = {}
+    for name, spec in dict(config.get("distributions", {})).items():
+        name = name.replace("-", "_")
+        if not isinstance(spec, list) or not spec:
+            raise UserError(f"sweep config: distribution of {name} must be a list like ['normal', mean, sd]")
+        distributions[name] = (str(spec[0]), *(_point_value(name, v) for v in spec[1:]))
+    samples = int(config.get("samples", 1))
+    if samples > 1 or distributions:
+        points = ensemble_points(points, samples, int(config.get("seed", 0)), distributions)
+    return points
+
+
+@app.command()
+def sweep(
+    config: Path = typer.Argument(..., help="TOML sweep: protocol, [grid], [fixed], samples, seed, [distributions]"),
+    out: Path = Opt(..., "--out", help="output folder (rerun the same command to resume)"),
+    workers: Optional[int] = Opt(None, help="local worker processes (default: all cores)"),
+    scheduler: Optional[str] = Opt(None, help="Dask scheduler address, e.g. tcp://host:8786"),
+    as_json: bool = Opt(False, "--json", help="print a machine-readable summary"),
+) -> None:
+    """Any protocol over a grid and/or seeded ensemble, resumable; results.csv/parquet in --out."""
+    from .sweep import run_sweep
+
+    points = sweep_points(load_config(config))
+    table = run_sweep("rodbreak.protocols:run_point", points, out, workers=workers,
+                      scheduler=scheduler, progress=not as_json)
+    ok = table["status"] == "ok"
+    payload = {"points": len(table), "ok": int(ok.sum()), "errors": int((~ok).sum()),
+               "table": str(out / "results.csv"), "mean_fragments": float(table.loc[ok, "n_fragments"].mean())
+               if ok.any() else None}
+    emit(payload, as_json, "rodbreak sweep")
+
+
+@app.command("phase-diagram")
+def phase_diagram(
+    out: Path = Opt(..., "--out", help="output folder (rerun to resume)"),
+    twist: str = Opt("0deg:345deg:8", help="twists: 'start:stop:count' or a comma list"),
+    end_distance: str = Opt("16.5cm:23.5cm:8", help="end distances at fracture"),
+    min_fragment_length: str = Opt("3cm", help="minimum fragment length"),
+    samples: int = Opt(1, help="samples per grid point (with --strength-disorder)"),
+    strength_disorder: float = Opt(0.0, help="relative spread of sigma_c along each rod"),
+    seed: int = Opt(1), material: str = Opt("spaghetti"),
+    workers: Optional[int] = Opt(None), scheduler: Optional[str] = Opt(None),
+    as_json: bool = Opt(False, "--json"),
+) -> None:
+    """Fragment number over (twist, kappa_c) with the Eq. 3 curve and the Eq. 7 line (Fig. 1e)."""
+    from .reproduce import phase_diagram_experiment
+    from .units import parse_range
+
+    summary = phase_diagram_experiment(
+        out, parse_range(twist, "angle", "--twist"), parse_range(end_distance, "length", "--end-distance"),
+        min_fragment_length=parse_quantity(min_fragment_length, "length", "--min-fragment-length"),
+        samples=_at_least_one("--samples", samples), strength_disorder=strength_disorder, seed=seed,
+        material=material, workers=workers, scheduler=scheduler, progress=not as_json)
+    emit(summary, as_json, "rodbreak phase-diagram")
+
+
+@app.command()
+def quench(
+    out: Path = Opt(..., "--out", help="output folder (rerun to resume)"),
+    speeds: str = Opt("1mm/s,3mm/s,10mm/s,30mm/s,100mm/s,500mm/s", help="quench speeds"),
+    samples: int = Opt(2, help="samples per speed"),
+    strength_disorder: float = Opt(0.02, help="relative spread of sigma_c along each rod"),
+    seed: int = Opt(3), material: str = Opt("spaghetti"),
+    workers: Optional[int] = Opt(None), scheduler: Optional[str] = Opt(None),
+    as_json: bool = Opt(False, "--json"),
+) -> None:
+    """Quench scaling: smallest fragment and fragment number against speed with power-law fits (Fig. 2d,e)."""
+    from .reproduce import quench_experiment
+    from .units import parse_range
+
+    summary = quench_experiment(out, parse_range(speeds, "speed", "--speeds"),
+                                samples=_at_least_one("--samples", samples),
+                                strength_disorder=strength_disorder, seed=seed, material=material,
+                                workers=workers, scheduler=scheduler, progress=not as_json)
+    emit(summary, as_json, "rodbreak quench")
+
+
+@app.command()
+def reproduce(
+    out: Path = Opt(Path("rodbreak-paper"), "--out", help="output folder (rerun to resume)"),
+    full: bool = Opt(False, "--full", help="the paper's sample sizes (long) instead of the quick set"),
+    workers: Optional[int] = Opt(None), scheduler: Optional[str] = Opt(None),
+    as_json: bool = Opt(False, "--json"),
+) -> None:
+    """The paper's figures: phase diagram, critical ellipse, cascades and movies, quench scaling."""
+    from .reproduce import reproduce as run_all
+
+    report = run_all(out, full=full, workers=workers, scheduler=scheduler, progress=not as_json)
+    if as_json:
+        emit(report, True, "")
+        return
+    for name in ("phase_diagram", "critical_ellipse", "quench"):
+        emit({k: v for k, v in report[name].items() if k != "files"}, False, name.replace("_", " "))
+    for cascade in report["cascades"]:
+        typer.echo(f"cascade at {cascade['twist_deg']:g} deg: {cascade['n_fragments']} fragments, "
+                   f"C = {cascade['C']:.3f}")
+    typer.echo(f"figures, movies, tables and report.json in {out}")
+
+
+def _at_least_one(name: str, value: int) -> int:
+    """An integer option that must be >= 1."""
+    if value < 1:
+        raise UserError(f"{name} must be an integer >= 1, got {value}")
+    return value
+
+
 # --- entry point --------------------------------------------------------------------------
 
 def main(argv: list[str] | None = None) -> int:

@@ -230,10 +230,11 @@ def run_point(params: dict) -> dict:
     lengths = result.fragment_lengths
     return {"n_fragments": result.n_fragments,
             "smallest_fragment_m": float(lengths.min()),
-            "fragment_lengths_m": " ".join(f"{x:.6g}" for x in lengths),
+            "fragment_lengths_m": [float(x) for x in lengths],
             "kappa_c_per_m": result.kappa_c, "sigma_c_pa": result.sigma_c, "C": result.C,
             "end_distance_m": result.settings.get("end_distance"),
             "min_fragment_length_m": result.min_fragment_length,
+            "speed_m_s": result.settings.get("speed"),
             "first_fracture_s": result.events[0].time if result.events else None,
             "last_fracture_s": result.events[-1].time if result.events else None}
 

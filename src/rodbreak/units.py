@@ -31,11 +31,17 @@ def registry() -> pint.UnitRegistry:
     return pint.UnitRegistry()
 
 
+def _a(kind: str) -> str:
+    """'a length', 'an angle': the kind with its article, for messages."""
+    words = kind.replace("_", " ")
+    return ("an " if words[0] in "aeiou" else "a ") + words
+
+
 def parse_quantity(value, kind: str, name: str) -> float:
     """value (a number, taken as SI, or a string with units) as a float in the SI unit of kind."""
     unit, example = DIMENSIONS[kind]
     if isinstance(value, bool):
-        raise ParameterError(f"{name} must be a {kind.replace('_', ' ')} such as '{example}', got {value!r}")
+        raise ParameterError(f"{name} must be {_a(kind)} such as '{example}', got {value!r}")
     if isinstance(value, (int, float)):
         number = float(value)
     else:
@@ -43,7 +49,7 @@ def parse_quantity(value, kind: str, name: str) -> float:
         try:
             quantity = registry().Quantity(text)
         except Exception:
-            raise ParameterError(f"{name} must be a {kind.replace('_', ' ')} such as '{example}', "
+            raise ParameterError(f"{name} must be {_a(kind)} such as '{example}', "
                                  f"got {text!r} (not a number with units)") from None
         if not isinstance(quantity, pint.Quantity):
             number = float(quantity)
@@ -53,7 +59,7 @@ def parse_quantity(value, kind: str, name: str) -> float:
             try:
                 number = float(quantity.to(unit or "").magnitude)
             except pint.DimensionalityError:
-                raise ParameterError(f"{name} must be a {kind.replace('_', ' ')} such as '{example}', "
+                raise ParameterError(f"{name} must be {_a(kind)} such as '{example}', "
                                      f"got {text!r} (units of {quantity.dimensionality})") from None
     if not math.isfinite(number):
         raise ParameterError(f"{name} must be finite, got {value!r}")

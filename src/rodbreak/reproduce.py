@@ -1,0 +1,234 @@
+"""The paper's experiments as resumable sweeps, and its figures: phase diagram (Fig. 1e), critical
+ellipse from sector averages (Fig. 1f), cascades below and above the critical twist (Figs. 1b,d
+and 3a,b) with movies, and the quench scaling (Fig. 2d,e).
+
+Each experiment writes into its own folder: the sweep (resumable: rerun the same command to
+finish an interrupted one), its table (CSV and Parquet), figures (PNG and PDF) and a summary.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from . import analysis, io, theory
+from .material import ParameterError, preset
+from .plots import (plot_cascade_history, plot_cascade_snapshots, plot_phase_diagram,
+                    plot_quench_scaling, save_figure)
+from .sweep import ensemble_points, grid_points, run_sweep
+
+TASK = "rodbreak.protocols:run_point"
+
+QUICK = {"phase_twists_deg": np.linspace(0, 345, 8), "phase_end_distances": np.linspace(0.165, 0.235, 8),
+         "phase_samples": 1, "ellipse_twists_deg": np.linspace(0, 300, 7), "ellipse_samples": 3,
+         "quench_speeds": [1e-3, 3e-3, 1e-2, 3e-2, 1e-1, 5e-1], "quench_samples": 2,
+         "movie_frames": 60}
+FULL = {"phase_twists_deg": np.linspace(0, 355, 20), "phase_end_distances": np.linspace(0.16, 0.235, 20),
+        "phase_samples": 3, "ellipse_twists_deg": np.linspace(0, 300, 13), "ellipse_samples": 8,
+        "quench_speeds": list(np.geomspace(1e-3, 0.5, 12)), "quench_samples": 20,
+        "movie_frames": None}
+
+
+def _ok(table: pd.DataFrame) -> pd.DataFrame:
+    """The rows of a sweep table whose point ran without error."""
+    return table[table["status"] == "ok"].copy()
+
+
+def _write_summary(folder: Path, summary: dict) -> Path:
+    """summary.json of an experiment (atomic)."""
+    path = folder / "summary.json"
+    with io.atomic_write(path, "w") as fh:
+        json.dump(summary, fh, indent=2, default=float)
+    return path
+
+
+def phase_diagram_experiment(folder, twists, end_distances, *, min_fragment_length: float = 0.03,
+                             samples: int = 1, strength_disorder: float = 0.0, seed: int = 1,
+                             material: str = "spaghetti", workers: int | None = None,
+                             scheduler=None, progress: bool = True) -> dict:
+    """Replayed twist-then-bend cascades over a (twist [rad], end distance [m]) grid: the phase
+    diagram of fragment number over (Tw, kappa_c) with the Eq. 3 curve and the Eq. 7 line drawn
+    with C measured in the same sweep (paper Fig. 1e)."""
+    folder = Path(folder)
+    points = grid_points(protocol=["twist"], material=[material], twist=list(map(float, twists)),
+                         end_distance=list(map(float, end_distances)),
+                         min_fragment_length=[float(min_fragment_length)])
+    if samples > 1 or strength_disorder > 0:
+        points = ensemble_points(points, samples, seed,
+                                 {"strength_disorder": ("fixed", float(strength_disorder))})
+    table = run_sweep(TASK, points, folder / "sweep", workers=workers, scheduler=scheduler,
+                      progress=progress)
+    ok = _ok(table)
+    mat = preset(material)
+    C = analysis.estimate_C(ok)
+    line_twist = np.linspace(0.0, theory.yield_twist(mat) * (1 - 1e-9), 200)
+    critical = theory.critical_curve(line_twist, mat)
+    binary = theory.binary_curvature_limit(line_twist, mat, C.value)
+    predicted = ok["kappa_c_per_m"] < theory.binary_curvature_limit(ok["twist"], mat, C.value)
+    fig = plot_phase_diagram(np.degrees(ok["twist"]), ok["kappa_c_per_m"], ok["n_fragments"],
+                             critical_line=(np.degrees(line_twist), critical),
+                             binary_line=(np.degrees(line_twist), binary))
+    files = [str(p) for p in save_figure(fig, folder / "phase_diagram")]
+    bins = analysis.phase_diagram(ok, twist="twist", kappa="kappa_c_per_m", fragments="n_fragments",
+                                  twist_bins=min(8, len(twists)), kappa_bins=8)
+    files.append(str(io.write_table(bins, folder / "phase_diagram_bins.csv")))
+    summary = {"points": len(table), "errors": int(len(table) - len(ok)),
+               "C": C.value, "C_stderr": C.stderr,
+               "binary_onset_twist_deg": math.degrees(theory.binary_onset_twist(mat, C=C.value)),
+               "theory_agreement": float((predicted == (ok["n_fragments"] == 2)).mean()),
+               "binary_fraction": float((ok["n_fragments"] == 2).mean()),
+               "table": str(folder / "sweep" / "results.csv"), "files": files}
+    summary["files"].append(str(_write_summary(folder, summary)))
+    return summary
+
+
+def critical_ellipse_experiment(folder, twists, *, samples: int = 3, sigma_c: float = 1.9e7,
+                                sigma_c_spread: float = 0.05, min_fragment_length: float = 0.03,
+                                seed: int = 2, material: str = "spaghetti",
+                                workers: int | None = None, scheduler=None,
+                                progress: bool = True) -> dict:
+    """Predicted first fractures of rods whose sigma_c varies from sample to sample (normal,
+    relative spread sigma_c_spread) over twists [rad]: sector averages in the stress plane and
+    the fit of sigma_c to the Eq. 3 ellipse, to compare with the input (paper Fig. 1f)."""
+    folder = Path(folder)
+    mat = preset(material)
+    limit = theory.yield_twist(mat, sigma_c * (1 - 3 * sigma_c_spread))
+    if max(twists) >= limit:
+        raise ParameterError(f"twists must stay below {math.degrees(limit):.4g} deg, where the weakest "
+                             "sampled rods would yield in pure torsion")
+    base = grid_points(protocol=["twist"], material=[material], twist=list(map(float, twists)),
+                       min_fragment_length=[float(min_fragment_length)], duration=[2e-4])
+    points = ensemble_points(base, samples, seed,
+                             {"sigma_c": ("normal", float(sigma_c), float(sigma_c * sigma_c_spread))})
+    table = run_sweep(TASK, points, folder / "sweep", workers=workers, scheduler=scheduler,
+                      progress=progress)
+    ok = _ok(table)
+    sectors = analysis.sector_averages(ok["twist"], ok["kappa_c_per_m"], mat)
+    fits = {name: analysis.fit_critical_stress(ok["twist"], ok["kappa_c_per_m"], mat, criterion=name)
+            for name in ("paper", "von_mises")}
+    files = [str(io.write_table(sectors, folder / "sectors.csv"))]
+    fig = _plot_ellipse(ok, sectors, mat, fits)
+    files += [str(p) for p in save_figure(fig, folder / "critical_ellipse")]
+    summary = {"points": len(table), "errors": int(len(table) - len(ok)), "sigma_c_input_pa": sigma_c,
+               **{f"sigma_c_fit_{k}_pa": v.sigma_c for k, v in fits.items()},
+               **{f"sigma_c_fit_{k}_stderr_pa": v.stderr for k, v in fits.items()}, "files": files}
+    summary["files"].append(str(_write_summary(folder, summary)))
+    return summary
+
+
+def _plot_ellipse(ok: pd.DataFrame, sectors: pd.DataFrame, mat, fits: dict):
+    """Fig. 1f: trials and sector means in the (twist stress, bending stress) plane with the fitted curves."""
+    from .plots import new_figure
+
+    fig = new_figure((5.5, 5.0), 120)
+    ax = fig.add_subplot()
+    x, y = analysis.stress_plane(ok["twist"], ok["kappa_c_per_m"], mat)
+    ax.plot(x / 1e6, y / 1e6, ".", color="0.6", label="simulated trials")
+    ax.errorbar(sectors["twist_stress_mean"] / 1e6, sectors["bending_stress_mean"] / 1e6,
+                xerr=sectors["twist_stress_std"] / 1e6, yerr=sectors["bending_stress_std"] / 1e6,
+                fmt="o", color="k", capsize=3, label="sector averages")
+    for name, style in (("paper", "-"), ("von_mises", "--")):
+        fit = fits[name]
+        twist_line = np.linspace(0.0, theory.yield_twist(mat, fit.sigma_c, name) * (1 - 1e-9), 200)
+        kappa = theory.critical_curve(twist_line, mat, fit.sigma_c, name)
+        lx, ly = analysis.stress_plane(twist_line, kappa, mat)
+        label = {"paper": "Eq. 3", "von_mises": "Eq. 4 (von Mises)"}[name]
+        ax.plot(lx / 1e6, ly / 1e6, style, label=f"{label}: σ_c = {fit.sigma_c / 1e6:.2f} MPa")
+    ax.set_xlabel(r"twist stress $\mu r\,Tw / (\sqrt{2} L)$ [MPa]")
+    ax.set_ylabel(r"bending stress $E r \kappa_c / 2$ [MPa]")
+    ax.set_aspect("equal")
+    ax.set_xlim(left=0)
+    ax.set_ylim(bottom=0)
+    ax.legend(fontsize=8, loc="lower left")
+    ax.set_title("critical stress from first fractures (cf. paper Fig. 1f)")
+    return fig
+
+
+def quench_experiment(folder, speeds, *, samples: int = 2, strength_disorder: float = 0.02,
+                      seed: int = 3, material: str = "spaghetti", workers: int | None = None,
+                      scheduler=None, progress: bool = True) -> dict:
+    """Quenches at speeds [m/s] with lambda(v) = lambda0 (v / v0)^(-1/4), seeded strength disorder:
+    smallest-fragment length and fragment number against v with power-law fits (Fig. 2d,e)."""
+    folder = Path(folder)
+    if len(set(map(float, speeds))) < 3:
+        raise ParameterError(f"speeds must hold at least 3 different speeds for the power-law fits, got {len(set(speeds))}")
+    points = ensemble_points(grid_points(protocol=["quench"], material=[material],
+                                         speed=list(map(float, speeds))), samples, seed,
+                             {"strength_disorder": ("fixed", float(strength_disorder))})
+    table = run_sweep(TASK, points, folder / "sweep", workers=workers, scheduler=scheduler,
+                      progress=progress)
+    ok = _ok(table)
+    ok["fragment_lengths_m"] = ok["fragment_lengths_m"].map(
+        lambda v: json.loads(v) if isinstance(v, str) else v)
+    lengths = analysis.smallest_fragment_by_speed(ok, speed="speed", lengths="fragment_lengths_m")
+    numbers = analysis.fragment_number_by_speed(ok, speed="speed", fragments="n_fragments")
+    v = lengths["speed"].to_numpy()
+    length_fit = analysis.fit_power_law(v, lengths["mean_smallest_length_m"], reference_x=3e-3)
+    number_fit = analysis.fit_power_law(numbers["speed"], numbers["mean_fragments"], reference_x=3e-3)
+    grid = np.geomspace(v.min(), v.max(), 50)
+    fig = plot_quench_scaling(v, lengths["mean_smallest_length_m"], numbers["mean_fragments"],
+                              length_err=lengths["sem_smallest_length_m"].fillna(0),
+                              number_err=numbers["sem_fragments"].fillna(0),
+                              length_fit=(grid, analysis.power_law(grid, length_fit.prefactor,
+                                                                   length_fit.exponent, 3e-3)),
+                              number_fit=(grid, analysis.power_law(grid, number_fit.prefactor,
+                                                                   number_fit.exponent, 3e-3)))
+    files = [str(p) for p in save_figure(fig, folder / "quench_scaling")]
+    files.append(str(io.write_table(lengths.merge(numbers, on="speed"), folder / "quench_by_speed.csv")))
+    summary = {"points": len(table), "errors": int(len(table) - len(ok)),
+               "length_exponent": length_fit.exponent, "length_exponent_stderr": length_fit.exponent_stderr,
+               "number_exponent": number_fit.exponent, "number_exponent_stderr": number_fit.exponent_stderr,
+               "files": files}
+    summary["files"].append(str(_write_summary(folder, summary)))
+    return summary
+
+
+def cascade_figures(folder, *, twist_deg: float, material: str = "spaghetti",
+                    min_fragment_length: float = 0.03, movie_frames: int | None = 60) -> dict:
+    """One predicted cascade (sigma_c of the material) at the twist [deg]: snapshots, history,
+    trajectory (HDF5), movie (MP4 and GIF)."""
+    from .cascade import predict
+    from .movie import write_movie
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    result = predict(preset(material), math.radians(twist_deg),
+                     min_fragment_length=min_fragment_length, stop_when_done=False, duration=1e-3)
+    stem = f"cascade_{twist_deg:g}deg"
+    files = [str(p) for p in save_figure(plot_cascade_snapshots(result), folder / f"{stem}_snapshots")]
+    files += [str(p) for p in save_figure(plot_cascade_history(result), folder / f"{stem}_history")]
+    files.append(str(io.save_trajectory(result, folder / f"{stem}.h5")))
+    for suffix in (".mp4", ".gif"):
+        frames = None if movie_frames is None else min(movie_frames, len(result.times))
+        files.append(str(write_movie(result, folder / f"{stem}{suffix}", frames=frames)))
+    return {"twist_deg": twist_deg, **result.summary(), "files": files}
+
+
+def reproduce(out_dir, *, full: bool = False, workers: int | None = None, scheduler=None,
+              progress: bool = True) -> dict:
+    """All of the paper's figures into out_dir (quick by default, a few minutes; full: the paper's
+    sample sizes); rerunning resumes unfinished sweeps. Returns and writes report.json."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    size = FULL if full else QUICK
+    common = dict(workers=workers, scheduler=scheduler, progress=progress)
+    report = {"mode": "full" if full else "quick"}
+    report["phase_diagram"] = phase_diagram_experiment(
+        out / "phase_diagram", np.radians(size["phase_twists_deg"]), size["phase_end_distances"],
+        samples=size["phase_samples"], strength_disorder=0.02 if full else 0.0, **common)
+    report["critical_ellipse"] = critical_ellipse_experiment(
+        out / "critical_ellipse", np.radians(size["ellipse_twists_deg"]),
+        samples=size["ellipse_samples"], **common)
+    report["cascades"] = [cascade_figures(out / "cascades", twist_deg=tw,
+                                          movie_frames=size["movie_frames"]) for tw in (0.0, 360.0)]
+    report["quench"] = quench_experiment(out / "quench", size["quench_speeds"],
+                                         samples=size["quench_samples"], **common)
+    path = out / "report.json"
+    with io.atomic_write(path, "w") as fh:
+        json.dump(report, fh, indent=2, default=float)
+    report["report"] = str(path)
+    return report
