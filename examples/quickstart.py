@@ -1,4 +1,7 @@
-"""Quick start: a bent, twisted spaghetti rod held on rotary stages rings for 2 ms.
+"""Quick start: Feynman's observation and how twist beats it.
+
+A spaghetti rod bent until it breaks at zero twist shatters into more than two pieces; twisted
+by 360 degrees first, it breaks in two.
 
     python examples/quickstart.py
 """
@@ -7,20 +10,14 @@ import numpy as np
 
 import rodbreak as rb
 
-material = rb.spaghetti()
-n = 50
-s_mid = (np.arange(n) + 0.5) * material.length / n  # arc length at the edge midpoints
-twist = np.radians(270)
-# a bow of tangent angle 0.3 cos(pi s / L), edges at rest length, uniform twist density Tw / L
-rod = rb.Rod.from_tangent_angles(material, 0.3 * np.cos(np.pi * s_mid / material.length),
-                                 twist=twist * s_mid / material.length)
-boundary = (rb.Hinged("start", twist_angle=0.0), rb.Hinged("end", twist_angle=twist))
-result = rb.simulate(rod, boundary, duration=2e-3, dt=1e-6, sample_interval=2e-4)
+material = rb.spaghetti()  # L = 24 cm, 2r = 1.4 mm, E = 3.8 GPa, nu = 0.3, sigma_c = 19 MPa
+print(f"{material.name}: L = {material.length * 100:g} cm, c_theta = {material.twist_wave_speed:.0f} m/s, "
+      f"sigma_c = {material.critical_stress / 1e6:g} MPa")
 
-print(f"material: {material.name}, L = {material.length * 100:g} cm, 2r = {2e3 * material.radius:g} mm")
-print(f"twist wave speed {material.twist_wave_speed:.0f} m/s, stable dt {rb.stable_time_step(rod) * 1e6:.2f} us")
-print(f"{'t [ms]':>8} {'kinetic [mJ]':>13} {'bend [mJ]':>10} {'twist [mJ]':>11} {'max kappa [1/m]':>16} {'total [mJ]':>11}")
-for k, t in enumerate(result.times):
-    print(f"{t * 1e3:8.2f} {result.energy('kinetic')[k] * 1e3:13.4f} {result.energy('bend')[k] * 1e3:10.4f}"
-          f" {result.energy('twist')[k] * 1e3:11.4f} {result.curvature[k].max():16.3f}"
-          f" {result.total_energy[k] * 1e3:11.5f}")
+for twist_deg in (0, 180, 360):
+    # twist on the rotary stages, bend quasi-statically until the stress reaches sigma_c, cascade
+    result = rb.predict(material, np.radians(twist_deg), min_fragment_length=0.03)
+    d = result.settings["end_distance"]
+    times = ", ".join(f"{e.time * 1e3:.3f}" for e in result.events)
+    print(f"twist {twist_deg:3d} deg: breaks at D = {d * 100:.2f} cm (kappa_c = {result.kappa_c:.2f} 1/m) "
+          f"into {result.n_fragments} pieces; cracks at t = {times} ms; C = {result.C:.2f}")

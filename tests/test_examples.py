@@ -1,0 +1,30 @@
+"""The examples run as a user runs them."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+
+
+@pytest.mark.parametrize("script, expect", [
+    ("quickstart.py", "twist 360 deg"),
+    ("quench.py", "v =  500.0 mm/s"),
+    ("calibrate_bench.py", "youngs_modulus"),
+    ("phase_diagram.py", "binary fracture expected above"),
+])
+def test_example_runs(tmp_path, script, expect):
+    out = subprocess.run([sys.executable, str(EXAMPLES / script), str(tmp_path / "out")],
+                         capture_output=True, text=True, cwd=tmp_path, timeout=600)
+    assert out.returncode == 0, out.stderr
+    assert expect in out.stdout
+
+
+def test_quickstart_shows_feynman_and_binary_fracture(tmp_path):
+    out = subprocess.run([sys.executable, str(EXAMPLES / "quickstart.py")], capture_output=True,
+                         text=True, cwd=tmp_path, timeout=600)
+    lines = {line.split(":")[0]: line for line in out.stdout.splitlines() if line.startswith("twist")}
+    assert "into 2 pieces" in lines["twist 360 deg"]
+    assert "into 2 pieces" not in lines["twist   0 deg"]
