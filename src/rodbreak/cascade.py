@@ -16,7 +16,7 @@ import numpy as np
 
 from . import kernels, theory
 from .boundary import Assembled, assemble
-from .dynamics import (ENERGY_NAMES, SimulationError, _run_arrays, check_time_step,
+from .dynamics import (SimulationError, _run_arrays, check_time_step, energy_history,
                        impose_boundary_velocities, stable_time_step)
 from .fracture import criterion_code, fracture_candidates, stress_profile
 from .material import ParameterError, require_nonnegative, require_positive
@@ -93,13 +93,8 @@ class CascadeResult:
         return float(sum(e.released_energy for e in self.events))
 
     def energy(self, name: str) -> np.ndarray:
-        """One energy history (S,) [J] by name (dynamics.ENERGY_NAMES, 'kinetic', 'elastic', 'total')."""
-        groups = {"kinetic": (0, 1), "elastic": (2, 3, 4), "total": (0, 1, 2, 3, 4)}
-        if name in groups:
-            return self.energies[:, list(groups[name])].sum(axis=1)
-        if name not in ENERGY_NAMES:
-            raise ParameterError(f"energy name must be one of {ENERGY_NAMES + tuple(groups)}, got {name!r}")
-        return self.energies[:, ENERGY_NAMES.index(name)]
+        """One energy history (S,) [J] by name (dynamics.energy_history)."""
+        return energy_history(self.energies, name)
 
     def summary(self) -> dict:
         """JSON-ready summary: n_fragments, fragment_lengths_m, events, kappa_c_per_m, sigma_c_pa, C."""

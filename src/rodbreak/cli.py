@@ -7,7 +7,6 @@ with code 2; --verbose shows the traceback as well.
 from __future__ import annotations
 
 import json
-import sys
 import traceback
 from dataclasses import dataclass
 from pathlib import Path

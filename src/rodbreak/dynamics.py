@@ -20,6 +20,19 @@ ENERGY_NAMES = ("kinetic_translational", "kinetic_rotational", "stretch", "bend"
                 "dissipated")
 
 
+ENERGY_GROUPS = {"kinetic": (0, 1), "elastic": (2, 3, 4), "total": (0, 1, 2, 3, 4)}
+
+
+def energy_history(energies: np.ndarray, name: str) -> np.ndarray:
+    """One column of an (S, 6) energy history [J] by name (ENERGY_NAMES), or the sums 'kinetic',
+    'elastic' and 'total' (kinetic + elastic)."""
+    if name in ENERGY_GROUPS:
+        return energies[:, list(ENERGY_GROUPS[name])].sum(axis=1)
+    if name not in ENERGY_NAMES:
+        raise ParameterError(f"energy name must be one of {ENERGY_NAMES + tuple(ENERGY_GROUPS)}, got {name!r}")
+    return energies[:, ENERGY_NAMES.index(name)]
+
+
 class SimulationError(RuntimeError):
     """A run produced non-finite or exploded values; the message names the step, time and remedy."""
 
@@ -61,14 +74,8 @@ class DynamicsResult:
     n_steps: int
 
     def energy(self, name: str) -> np.ndarray:
-        """One energy history (S,) [J] by name (see ENERGY_NAMES), or 'kinetic', 'elastic', 'total'
-        (kinetic + elastic)."""
-        groups = {"kinetic": (0, 1), "elastic": (2, 3, 4), "total": (0, 1, 2, 3, 4)}
-        if name in groups:
-            return self.energies[:, list(groups[name])].sum(axis=1)
-        if name not in ENERGY_NAMES:
-            raise ParameterError(f"energy name must be one of {ENERGY_NAMES + tuple(groups)}, got {name!r}")
-        return self.energies[:, ENERGY_NAMES.index(name)]
+        """One energy history (S,) [J] by name (see energy_history)."""
+        return energy_history(self.energies, name)
 
     @property
     def total_energy(self) -> np.ndarray:
