@@ -306,9 +306,10 @@ def verlet_step(x, v, theta, omega, d1, tangent, length, kb, ref_twist, link_on,
     """One velocity-Verlet step (twist damping split exactly around it); force/torque hold the old values on entry."""
     decay = math.exp(-twist_damping * dt)  # half step of omega' = -2 b omega
     lost = 0.5 * (1.0 - decay * decay)  # fraction of rotational kinetic energy damped per half step
+    damped = 0.0  # twice the rotational kinetic energy removed by the damping, before `lost`
     n = x.shape[0]
     for j in range(theta.shape[0]):
-        energy[E_DISSIPATED] += lost * link_inertia[j] * omega[j] * omega[j]
+        damped += link_inertia[j] * omega[j] * omega[j]
         omega[j] *= decay
         if frozen_link[j] or not link_on[j]:
             omega[j] = 0.0
@@ -338,8 +339,9 @@ def verlet_step(x, v, theta, omega, d1, tangent, length, kb, ref_twist, link_on,
             omega[j] = 0.0
         else:
             omega[j] += 0.5 * dt * torque[j] / link_inertia[j]
-        energy[E_DISSIPATED] += lost * link_inertia[j] * omega[j] * omega[j]
+        damped += link_inertia[j] * omega[j] * omega[j]
         omega[j] *= decay
+    energy[E_DISSIPATED] += lost * damped
 
 
 @njit(cache=True)
