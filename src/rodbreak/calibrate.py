@@ -27,7 +27,7 @@ from scipy.optimize import curve_fit
 from scipy.signal import find_peaks
 
 from .material import Material, ParameterError, require_nonnegative, require_positive
-from .statics import StaticsError, equilibrium
+from .statics import StaticsError, loaded_equilibrium
 
 STANDARD_GRAVITY = 9.80665          # g [m/s^2]
 RADIUS_SOURCE = "radius"            # error-source name of a caliper radius given as a float
@@ -765,42 +765,29 @@ def read_trials(path) -> pd.DataFrame:
                          "n_fragments": fragments.astype(int), "speed_m_s": speed})
 
 
-def critical_curvatures(material: Material, twists, end_distances, n_elements: int | None = None,
-                        warm_start: bool = True) -> np.ndarray:
-    """kappa_c [1/m] (n,) of statics equilibria at twists (n,) [rad] and end distances at fracture (n,) [m];
-    with warm_start, trials are solved in order of twist then D, each from the previous equilibrium (a cold
-    start from the elastica where that fails or ends unstable)."""
+def critical_curvatures(material: Material, twists, end_distances,
+                        n_elements: int | None = None) -> np.ndarray:
+    """kappa_c [1/m] (n,) of the equilibria the trials reached at twists (n,) [rad] and end distances
+    at fracture (n,) [m], following each trial's loading history (statics.loaded_equilibrium)."""
     twists = _finite_array("twists", twists, "rad")
     distances = _finite_array("end_distances", end_distances, "m")
     _same_size("end_distances", distances, twists.size)
     kappa = np.empty(twists.size)
-    previous = None
-    for i in np.lexsort((distances, twists)):
+    for i in range(twists.size):
         try:
-            eq = None
-            if warm_start and previous is not None:
-                try:
-                    eq = equilibrium(material, float(distances[i]), float(twists[i]), initial=previous)
-                except StaticsError:
-                    eq = None
-                if eq is not None and not eq.stable:
-                    eq = None
-            if eq is None:
-                eq = equilibrium(material, float(distances[i]), float(twists[i]), n_elements=n_elements)
+            eq = loaded_equilibrium(material, float(distances[i]), float(twists[i]), n_elements=n_elements)
         except (ParameterError, StaticsError) as err:
             raise type(err)(f"trial at row index {i} (twist {math.degrees(twists[i]):.4g} deg, end_distance "
                             f"{distances[i]:.4g} m): {err}") from None
         kappa[i] = eq.kappa_max
-        previous = eq
     return kappa
 
 
-def import_trials(path, material: Material, n_elements: int | None = None,
-                  warm_start: bool = True) -> pd.DataFrame:
+def import_trials(path, material: Material, n_elements: int | None = None) -> pd.DataFrame:
     """Measured trials (read_trials) with kappa_c_per_m [1/m] from statics for the material: a DataFrame (n rows)
     with columns twist_rad, end_distance_m, n_fragments, speed_m_s, kappa_c_per_m, ready for a phase diagram."""
     trials = read_trials(path)
     trials["kappa_c_per_m"] = critical_curvatures(material, trials["twist_rad"], trials["end_distance_m"],
-                                                  n_elements=n_elements, warm_start=warm_start)
+                                                  n_elements=n_elements)
     trials.attrs["material"] = material.summary()
     return trials[list(TRIAL_COLUMNS)]
