@@ -52,7 +52,7 @@ def test_release_at_the_curvature_maximum_is_the_cascade_building_block():
     t_arrive = theory.bending_packet_time(MAT, lam, MAT.length / 2)
     ratio = release.max_curvature_ratio(exclusion=lam, until=t_arrive)
     cascade_C = TwistThenBend(MAT, end_distance=0.18, min_fragment_length=lam).run().C
-    assert ratio == pytest.approx(cascade_C, rel=1e-6)  # two different compiled loops agree
+    assert ratio == pytest.approx(cascade_C, rel=1e-6)  # simulate() and the cascade agree
     # Audoly and Neukirch: curvature grows beyond its value before the release
     assert ratio > 1.3
     assert release.max_curvature_ratio() > ratio  # and most near the new free end

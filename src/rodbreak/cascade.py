@@ -3,7 +3,7 @@
 A rod on the point of fracture breaks where its stress reaches sigma_c; bending and twist waves
 run from the new free ends and further fractures follow wherever the stress reaches sigma_c,
 never leaving a piece shorter than the minimum fragment length lambda. The compiled loop
-(kernels.integrate_until_fracture) runs until a joint breaks; this module splits the rod there,
+(kernels.integrate) runs until a joint breaks; this module splits the rod there,
 freezes fragments that have come loose (the paper's choice, optional) and goes on.
 """
 
@@ -18,7 +18,7 @@ from . import kernels, theory
 from .boundary import Assembled, assemble
 from .dynamics import (SimulationError, _run_arrays, check_time_step, energy_history,
                        impose_boundary_velocities, stable_time_step)
-from .fracture import criterion_code, fracture_candidates, stress_profile
+from .fracture import criterion_code, criterion_name, fracture_candidates, stress_profile
 from .material import ParameterError, require_nonnegative, require_positive
 from .rod import Rod
 
@@ -206,7 +206,7 @@ def _run_stretch(state: Rod, bc: Assembled, sigma_c: np.ndarray, min_length: flo
     out = (np.zeros(n_out), np.zeros((n_out, m, 3)), np.zeros((n_out, n_links)),
            np.zeros((n_out, m)), np.zeros((n_out, m)), np.zeros((n_out, kernels.N_ENERGY)))
     mat = state.material
-    status, step, got, vertex, stress = kernels.integrate_until_fracture(
+    status, step, got, vertex, stress = kernels.integrate(
         *_run_arrays(state, bc), t0, dt, step, n_steps, sample_every, 100, *out, skip_entry,
         energy, fracture_on, fracture_candidates(state, min_length), 1.0 / sigma_c ** 2, code,
         mat.youngs_modulus, mat.shear_modulus, mat.radius)
@@ -240,7 +240,7 @@ def run_cascade(rod: Rod, boundary, sigma_c, min_fragment_length: float, *,
     any more (stop_when_done) or for duration [s].
     """
     code = criterion_code(criterion)
-    criterion = [k for k, v in {"paper": 0, "von_mises": 1, "principal": 2}.items() if v == code][0]
+    criterion = criterion_name(code)
     lam = require_nonnegative("min_fragment_length", min_fragment_length, "m")
     if lam >= rod.material.length:
         raise ParameterError(f"min_fragment_length must be in [0, length = {rod.material.length:g} m), got {lam:g} m")
@@ -333,8 +333,7 @@ def _post_fracture_curvature_ratio(state: Rod, bc: Assembled, kappa_c: float, cr
     wave_lambda = lam if lam > 0 else 2 * float(np.min(probe.rest_lengths[probe.link_on]))
     t_arrive = theory.bending_packet_time(probe.material, wave_lambda, distance)
     n_steps = max(1, int(round(t_arrive / dt)))
-    bc = assemble(probe, bc.conditions)
-    bc.stage_angle += bc.stage_rate * time
+    bc = _assemble_at(probe, bc.conditions, time)
     _, _, _, _, seg = _run_stretch(probe, bc, strength, lam, code, time, dt, 0, n_steps, 1,
                                    True, np.zeros(kernels.N_ENERGY), False, 0)
     ok = fracture_candidates(state, lam)

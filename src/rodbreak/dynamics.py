@@ -86,7 +86,7 @@ class DynamicsResult:
 def _run_arrays(rod: Rod, bc: Assembled) -> tuple:
     """Arguments of kernels.integrate that describe the rod and its boundary conditions (order matters)."""
     mat = rod.material
-    stiffness = np.array([mat.stretch_stiffness, mat.bending_stiffness, mat.twist_stiffness])
+    stiffness = np.array(mat.stiffnesses)
     return (rod.positions, rod.velocities, rod.twist, rod.twist_rate, rod.d1, rod.tangents,
             rod._lengths, rod._kb, rod.reference_twist, rod.link_on, rod.rest_lengths,
             rod.vertex_mass, rod.link_inertia, stiffness, mat.twist_damping, bc.con_vertex,
@@ -130,9 +130,11 @@ def simulate(rod: Rod, boundary=(), *, duration: float | None = None, n_steps: i
     out_kappa = np.zeros((n_samples, m))
     out_tw = np.zeros((n_samples, m))
     out_energy = np.zeros((n_samples, kernels.N_ENERGY))
-    status, step, got = kernels.integrate(
-        *_run_arrays(state, bc), float(t0), dt, n_steps, sample_every, int(check_every),
-        out_t, out_x, out_theta, out_kappa, out_tw, out_energy)
+    no_fracture = np.zeros(m, dtype=np.bool_)
+    status, step, got, _, _ = kernels.integrate(
+        *_run_arrays(state, bc), float(t0), dt, 0, n_steps, sample_every, int(check_every),
+        out_t, out_x, out_theta, out_kappa, out_tw, out_energy, False,
+        np.zeros(kernels.N_ENERGY), False, no_fracture, np.ones(m), 0, 0.0, 0.0, 0.0)
     if status != kernels.STATUS_OK:
         what = ("positions became non-finite" if status == kernels.STATUS_NONFINITE
                 else f"an edge strain passed {kernels.MAX_STRAIN:g}")
@@ -149,7 +151,7 @@ def elastic_state(rod: Rod, boundary=()) -> tuple[np.ndarray, np.ndarray, np.nda
     """Forces (M, 3) [N], torques (M-1,) [N m] and energies (stretch, bend, twist) [J] of the rod as it is."""
     bc = assemble(rod, boundary)
     mat = rod.material
-    stiffness = np.array([mat.stretch_stiffness, mat.bending_stiffness, mat.twist_stiffness])
+    stiffness = np.array(mat.stiffnesses)
     force = np.zeros((rod.n_vertices, 3))
     torque = np.zeros(rod.n_links)
     energy = np.zeros(kernels.N_ENERGY)

@@ -87,6 +87,11 @@ def criterion_code(name: str | int) -> int:
     raise ParameterError(f"criterion must be one of {list(CRITERIA)} (or a code 0-2), got {name!r}")
 
 
+def criterion_name(criterion: str | int) -> str:
+    """The name ('paper', 'von_mises', 'principal') of a criterion given by name or code."""
+    return _NAMES[criterion_code(criterion)]
+
+
 def _moduli(material: Material) -> tuple[float, float, float]:
     """(E [Pa], mu [Pa], r [m]) of a material."""
     return float(material.youngs_modulus), float(material.shear_modulus), float(material.radius)
@@ -108,7 +113,7 @@ def stress_profile(curvature: np.ndarray, twist_density: np.ndarray, material: M
     return r * np.sqrt(sq)
 
 
-def _sigma_c(sigma_c: float | None, material: Material) -> float:
+def critical_stress_value(sigma_c: float | None, material: Material) -> float:
     """sigma_c [Pa], taken from material.critical_stress when None; ParameterError unless > 0."""
     if sigma_c is None:
         if material.critical_stress is None:
@@ -120,7 +125,7 @@ def _sigma_c(sigma_c: float | None, material: Material) -> float:
 def yield_twist_density(sigma_c: float | None, material: Material, criterion: str = "paper") -> float:
     """Twist density [rad/m] at which pure torsion reaches sigma_c [Pa] (kappa_c = 0)."""
     code = criterion_code(criterion)
-    sc = _sigma_c(sigma_c, material)
+    sc = critical_stress_value(sigma_c, material)
     _E, mu, r = _moduli(material)
     factor = (math.sqrt(2.0), 2.0 / math.sqrt(3.0), 1.0)[code]
     return factor * sc / (mu * r)
@@ -130,7 +135,7 @@ def critical_curvature(sigma_c: float | None, twist_density: float, material: Ma
                        criterion: str = "paper") -> float:
     """Curvature kappa_c [1/m] at which the stress reaches sigma_c [Pa] under uniform twist density [rad/m] (Eq. 3)."""
     code = criterion_code(criterion)
-    sc = _sigma_c(sigma_c, material)
+    sc = critical_stress_value(sigma_c, material)
     tw = float(twist_density)
     if not math.isfinite(tw):
         raise ParameterError(f"twist_density must be finite (rad/m), got {tw!r}")

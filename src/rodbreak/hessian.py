@@ -312,7 +312,7 @@ def hessian(rod, boundary=()) -> np.ndarray:
 
     bc = assemble(rod, boundary)
     mat = rod.material
-    stiffness = np.array([mat.stretch_stiffness, mat.bending_stiffness, mat.twist_stiffness])
+    stiffness = np.array(mat.stiffnesses)
     return hessian_with(rod, stiffness, bc.stage_link)
 
 

@@ -363,47 +363,7 @@ def record_sample(k, time, x, theta, link_on, kb, ref_twist, rest_length, d1, ta
 
 
 @njit(cache=True)
-def integrate(x, v, theta, omega, d1, tangent, length, kb, ref_twist, link_on, rest_length,
-              vertex_mass, link_inertia, stiffness, twist_damping, con_vertex, con_normal,
-              con_speed, frozen_vertex, frozen_link, stage_link, stage_axis, stage_angle,
-              stage_rate, stage_sign, t0, dt, n_steps, sample_every, check_every,
-              out_t, out_x, out_theta, out_kappa, out_tw, out_energy):
-    """Run n_steps Verlet steps in place, sampling every sample_every steps (sample 0 = initial state).
-
-    Returns (status, step, n_samples): status STATUS_OK or the failure code and its step.
-    """
-    n = x.shape[0]
-    force = np.zeros((n, 3))
-    torque = np.zeros(theta.shape[0])
-    energy = np.zeros(N_ENERGY)
-    update_frames(x, link_on, tangent, length, d1, kb, ref_twist)
-    internal_forces(x, theta, link_on, tangent, length, kb, ref_twist, d1, rest_length, stiffness,
-                    stage_link, stage_axis, stage_angle, force, torque, energy)
-    n_samples = 0
-    record_sample(0, t0, x, theta, link_on, kb, ref_twist, rest_length, d1, tangent, stage_link,
-                  stage_axis, stage_angle, stage_sign, v, omega, vertex_mass, link_inertia,
-                  energy, out_t, out_x, out_theta, out_kappa, out_tw, out_energy)
-    n_samples = 1
-    for step in range(1, n_steps + 1):
-        verlet_step(x, v, theta, omega, d1, tangent, length, kb, ref_twist, link_on, rest_length,
-                    vertex_mass, link_inertia, stiffness, twist_damping, con_vertex, con_normal,
-                    con_speed, frozen_vertex, frozen_link, stage_link, stage_axis, stage_angle,
-                    stage_rate, dt, force, torque, energy)
-        if step % check_every == 0 or step == n_steps:
-            status = state_is_bad(x, length, rest_length, link_on)
-            if status != STATUS_OK:
-                return status, step, n_samples
-        if step % sample_every == 0:
-            record_sample(n_samples, t0 + step * dt, x, theta, link_on, kb, ref_twist,
-                          rest_length, d1, tangent, stage_link, stage_axis, stage_angle,
-                          stage_sign, v, omega, vertex_mass, link_inertia, energy, out_t, out_x,
-                          out_theta, out_kappa, out_tw, out_energy)
-            n_samples += 1
-    return STATUS_OK, n_steps, n_samples
-
-
-@njit(cache=True)
-def integrate_until_fracture(x, v, theta, omega, d1, tangent, length, kb, ref_twist, link_on,
+def integrate(x, v, theta, omega, d1, tangent, length, kb, ref_twist, link_on,
                              rest_length, vertex_mass, link_inertia, stiffness, twist_damping,
                              con_vertex, con_normal, con_speed, frozen_vertex, frozen_link,
                              stage_link, stage_axis, stage_angle, stage_rate, stage_sign,
@@ -411,7 +371,7 @@ def integrate_until_fracture(x, v, theta, omega, d1, tangent, length, kb, ref_tw
                              out_t, out_x, out_theta, out_kappa, out_tw, out_energy,
                              skip_entry_sample, energy, fracture_on, candidate, inv_sigma_c2,
                              code, youngs, shear, radius):
-    """Verlet steps step0+1 .. n_steps with the fracture rule checked before every step.
+    """Verlet steps step0+1 .. n_steps, with the fracture rule checked before every step if fracture_on.
 
     Stops as soon as a candidate joint (M,) reaches its critical stress, inv_sigma_c2 = 1 / sigma_c^2
     per vertex (returns it, the state unchanged after
@@ -447,7 +407,7 @@ def integrate_until_fracture(x, v, theta, omega, d1, tangent, length, kb, ref_tw
                     con_speed, frozen_vertex, frozen_link, stage_link, stage_axis, stage_angle,
                     stage_rate, dt, force, torque, energy)
         step += 1
-        if step % check_every == 0:
+        if step % check_every == 0 or step == n_steps:
             status = state_is_bad(x, length, rest_length, link_on)
             if status != STATUS_OK:
                 return status, step, n_samples, -1, 0.0

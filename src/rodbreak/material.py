@@ -117,6 +117,11 @@ class Material:
         return self.youngs_modulus * self.area
 
     @property
+    def stiffnesses(self) -> tuple[float, float, float]:
+        """(EA [N], EI [N m^2], GJ [N m^2]), in the order the compiled kernels take them."""
+        return (self.stretch_stiffness, self.bending_stiffness, self.twist_stiffness)
+
+    @property
     def mass_per_length(self) -> float:
         """rho A [kg/m]."""
         return self.density * self.area

@@ -12,7 +12,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .boundary import Free, Hinged
-from .cascade import CascadeResult, run_cascade
+from .cascade import CascadeResult, predict, replay, run_cascade
+from .fracture import critical_stress_value
 from .dynamics import DynamicsResult, simulate
 from .material import Material, ParameterError, preset, require_nonnegative, require_positive
 from .theory import kinetic_to_bending_ratio, quench_fragment_length
@@ -37,22 +38,16 @@ class TwistThenBend:
     cascade: dict = field(default_factory=dict)
 
     def run(self) -> CascadeResult:
-        """The first fracture from statics, then the dynamic cascade."""
+        """The first fracture from statics, then the dynamic cascade (cascade.replay or predict)."""
         if self.end_distance is not None and self.critical_stress is not None:
             raise ParameterError("give end_distance (replay) or critical_stress (predict), not both")
-        lam = _lambda(self.material, self.min_fragment_length)
+        common = dict(min_fragment_length=self.min_fragment_length, n_elements=self.n_elements,
+                      criterion=self.criterion, **self.cascade)
         if self.end_distance is not None:
-            eq = loaded_equilibrium(self.material, self.end_distance, self.twist,
-                                    n_elements=self.n_elements, criterion=self.criterion)
-            sigma, mode = "replay", "replay"
+            result = replay(self.material, self.end_distance, self.twist, **common)
         else:
-            _, eq = fracture_end_distance(self.material, self.critical_stress, self.twist,
-                                          criterion=self.criterion, n_elements=self.n_elements)
-            sigma, mode = "replay", "predict"
-        result = run_cascade(eq.rod, eq.boundary, sigma, lam, criterion=self.criterion,
-                             **self.cascade)
-        result.settings.update(end_distance=eq.end_distance, twist=self.twist, mode=mode,
-                               protocol="twist")
+            result = predict(self.material, self.twist, critical_stress=self.critical_stress, **common)
+        result.settings.update(protocol="twist")
         return result
 
 
@@ -89,7 +84,7 @@ class Quench:
         lead = require_nonnegative("lead_periods", self.lead_periods)
         lam = (float(quench_fragment_length(speed, self.lambda0, self.v0))
                if self.min_fragment_length is None else self.min_fragment_length)
-        sigma_c = _sigma_c(mat, self.critical_stress)
+        sigma_c = critical_stress_value(self.critical_stress, mat)
         d_fracture, eq_f = fracture_end_distance(mat, sigma_c, self.twist, criterion=self.criterion,
                                                  n_elements=self.n_elements)
         period = 2.0 * math.pi / mat.bending_mode_frequency(1)
@@ -168,24 +163,6 @@ class Release:
         result = simulate(rod, boundary, duration=self.duration, dt=self.dt,
                           sample_interval=self.sample_interval)
         return ReleaseResult(result, position, curvature)
-
-
-def _lambda(material: Material, min_fragment_length: float | None) -> float:
-    """lambda [m]: the argument, else the material's."""
-    if min_fragment_length is not None:
-        return require_nonnegative("min_fragment_length", min_fragment_length, "m")
-    if material.min_fragment_length is None:
-        raise ParameterError("min_fragment_length must be given (>= 0 m): the material has none")
-    return material.min_fragment_length
-
-
-def _sigma_c(material: Material, critical_stress: float | None) -> float:
-    """sigma_c [Pa]: the argument, else the material's."""
-    if critical_stress is not None:
-        return require_positive("critical_stress", critical_stress, "Pa")
-    if material.critical_stress is None:
-        raise ParameterError("critical_stress must be given (> 0 Pa): the material has none")
-    return material.critical_stress
 
 
 # --- sweeps -------------------------------------------------------------------------------
