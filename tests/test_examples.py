@@ -10,8 +10,8 @@ EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 
 @pytest.mark.parametrize("script, expect", [
-    ("quickstart.py", "twist 360 deg"),
-    ("quench.py", "v =  500.0 mm/s"),
+    ("quickstart.py", "twist 300 deg"),
+    pytest.param("quench.py", "v =  500.0 mm/s", marks=pytest.mark.slow),
     ("calibrate_bench.py", "youngs_modulus"),
     ("phase_diagram.py", "binary fracture expected above"),
 ])
@@ -26,5 +26,5 @@ def test_quickstart_shows_feynman_and_binary_fracture(tmp_path):
     out = subprocess.run([sys.executable, str(EXAMPLES / "quickstart.py")], capture_output=True,
                          text=True, cwd=tmp_path, timeout=600)
     lines = {line.split(":")[0]: line for line in out.stdout.splitlines() if line.startswith("twist")}
-    assert "into 2 pieces" in lines["twist 360 deg"]
+    assert "into 2 pieces" in lines["twist 300 deg"]
     assert "into 2 pieces" not in lines["twist   0 deg"]

@@ -20,8 +20,9 @@ HISTORY = ("times", "positions", "twist", "curvature", "twist_density", "stress"
 
 @pytest.fixture(scope="module")
 def cascade():
-    """Zero-twist replay that breaks into 4 pieces (3 cracks, the last two at 0.183 ms)."""
-    return replay(rb.spaghetti(), 0.18, 0.0, min_fragment_length=0.036, seed=11)
+    """Zero-twist replay with the paper's model and mesh (fast): 4 pieces, 3 cracks."""
+    return replay(rb.spaghetti(), 0.18, 0.0, min_fragment_length=0.036, seed=11,
+                  fracture_model="paper", n_elements=50)
 
 
 @pytest.fixture(scope="module")

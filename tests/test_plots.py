@@ -15,14 +15,16 @@ from rodbreak.statics import equilibrium
 
 @pytest.fixture(scope="module")
 def cascade():
-    """Zero-twist replay: 4 pieces."""
-    return replay(rb.spaghetti(), 0.18, 0.0, min_fragment_length=0.036)
+    """Zero-twist replay with the paper's model and mesh (fast): 4 pieces."""
+    return replay(rb.spaghetti(), 0.18, 0.0, min_fragment_length=0.036, fracture_model="paper",
+                  n_elements=50)
 
 
 @pytest.fixture(scope="module")
 def binary():
-    """Twisted replay (Tw about 2 pi): 2 pieces."""
-    return replay(rb.spaghetti(), 0.2396, 6.283, min_fragment_length=0.036)
+    """Twisted replay (Tw about 2 pi) with the paper's model and mesh: 2 pieces."""
+    return replay(rb.spaghetti(), 0.2396, 6.283, min_fragment_length=0.036, fracture_model="paper",
+                  n_elements=50)
 
 
 def png_shape(path):

@@ -9,7 +9,8 @@ freezes fragments that have come loose (the paper's choice, optional) and goes o
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import copy
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 
 import numpy as np
@@ -18,9 +19,17 @@ from . import kernels, theory
 from .boundary import Assembled, assemble
 from .dynamics import (SimulationError, _run_arrays, check_time_step, energy_history,
                        impose_boundary_velocities, stable_time_step)
-from .fracture import criterion_code, criterion_name, fracture_candidates, stress_profile
+from .fracture import (FractureModel, criterion_code, criterion_name, fracture_candidates,
+                       stress_profile)
+from .fracture import fracture_model as make_fracture_model
 from .material import ParameterError, require_nonnegative, require_positive
+from .resolution import auto_time_step, resolve
 from .rod import Rod
+
+
+#: settings every cascade summary reports: its resolution and fracture model
+RESOLUTION_KEYS = ("n_elements", "dt_s", "edges_per_lambda", "fracture_model", "crack_speed_m_s",
+                   "opening_time_s", "incubation_time_s")
 
 
 @dataclass(frozen=True)
@@ -73,14 +82,28 @@ class CascadeResult:
     frozen_kinetic_energy: float = 0.0
     criterion: str = "paper"
     settings: dict = field(default_factory=dict)
-    after_first_fracture: tuple | None = None
+    after_first_fracture: object | None = None
 
     @cached_property
-    def C(self) -> float | None:
-        """max curvature after the first fracture / kappa_c, before the bending waves reach the held ends."""
+    def _curvature_ratios(self) -> tuple[float, float] | None:
+        """(C, C_peak) from the companion run, or None without a fracture."""
         if self.after_first_fracture is None:
             return None
-        return _post_fracture_curvature_ratio(*self.after_first_fracture)
+        return _post_fracture_curvature_ratio(self.after_first_fracture)
+
+    @property
+    def C(self) -> float | None:
+        """max curvature after the first fracture / kappa_c, before the bending waves reach the held
+        ends; with an incubation time (dynamic model) the curvature averaged over it, as the
+        criterion sees it (C_peak is the instantaneous maximum)."""
+        ratios = self._curvature_ratios
+        return None if ratios is None else ratios[0]
+
+    @property
+    def C_peak(self) -> float | None:
+        """As C with the instantaneous curvature (the paper's definition; equal to C for the paper model)."""
+        ratios = self._curvature_ratios
+        return None if ratios is None else ratios[1]
 
     @property
     def n_fragments(self) -> int:
@@ -102,9 +125,10 @@ class CascadeResult:
                 "fragment_lengths_m": [float(x) for x in self.fragment_lengths],
                 "events": [e.as_dict() for e in self.events],
                 "kappa_c_per_m": self.kappa_c, "sigma_c_pa": self.sigma_c,
-                "C": self.C, "min_fragment_length_m": self.min_fragment_length,
+                "C": self.C, "C_peak": self.C_peak, "min_fragment_length_m": self.min_fragment_length,
                 "end_distance_m": self.settings.get("end_distance"),
-                "twist_rad": self.settings.get("twist"), "criterion": self.criterion}
+                "twist_rad": self.settings.get("twist"), "criterion": self.criterion,
+                **{k: self.settings.get(k) for k in RESOLUTION_KEYS}}
 
 
 @dataclass
@@ -197,22 +221,39 @@ def _merge(segments: list[_Segment], inserts: list[int], n_final: int) -> dict:
     return {k: np.concatenate(v) for k, v in out.items()}
 
 
-def _run_stretch(state: Rod, bc: Assembled, sigma_c: np.ndarray, min_length: float, code: int,
-                 t0: float, dt: float, step: int, n_steps: int, sample_every: int,
-                 skip_entry: bool, energy: np.ndarray, fracture_on: bool, n_inserts: int):
+def _no_openings() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Empty cohesive arrays for the compiled loop (no crack opening)."""
+    return (np.zeros((0, 2), dtype=np.int64), np.zeros((0, kernels.N_COH_REAL)), np.zeros((0, 3)))
+
+
+def _run_stretch(state: Rod, bc: Assembled, sigma_c: np.ndarray, candidates: np.ndarray,
+                 code: int, t0: float, dt: float, step: int, n_steps: int, sample_every: int,
+                 skip_entry: bool, energy: np.ndarray, fracture_on: bool, n_inserts: int,
+                 openings: "list[_Opening]", opening_time: float, ring: tuple):
     """One call of the compiled loop; returns (status, step, vertex, stress, segment)."""
     m, n_links = state.n_vertices, state.n_links
     n_out = (n_steps - step) // sample_every + 2
     out = (np.zeros(n_out), np.zeros((n_out, m, 3)), np.zeros((n_out, n_links)),
            np.zeros((n_out, m)), np.zeros((n_out, m)), np.zeros((n_out, kernels.N_ENERGY)))
     mat = state.material
+    if openings:
+        coh_int = np.array([[o.vertex, o.end_step] for o in openings], dtype=np.int64)
+        coh_real = np.array([o.moments for o in openings])
+        coh_state = np.array([o.state for o in openings])
+    else:
+        coh_int, coh_real, coh_state = _no_openings()
     status, step, got, vertex, stress = kernels.integrate(
         *_run_arrays(state, bc), t0, dt, step, n_steps, sample_every, 100, *out, skip_entry,
-        energy, fracture_on, fracture_candidates(state, min_length), 1.0 / sigma_c ** 2, code,
-        mat.youngs_modulus, mat.shear_modulus, mat.radius)
-    if status not in (kernels.STATUS_OK, kernels.STATUS_STOPPED):
+        energy, fracture_on, candidates, 1.0 / sigma_c ** 2, code,
+        mat.youngs_modulus, mat.shear_modulus, mat.radius, coh_int, coh_real, coh_state,
+        max(opening_time, dt), *ring)
+    for o, row in zip(openings, coh_state):
+        o.state = row.copy()
+    if status not in (kernels.STATUS_OK, kernels.STATUS_STOPPED, kernels.STATUS_OPENED):
+        what = ("positions became non-finite" if status == kernels.STATUS_NONFINITE
+                else f"an edge strain passed {kernels.MAX_STRAIN:g}")
         raise SimulationError(
-            f"cascade blew up at step {step} (t = {t0 + step * dt:.6g} s); reduce dt (now "
+            f"cascade blew up at step {step} (t = {t0 + step * dt:.6g} s): {what}; reduce dt (now "
             f"{dt:.3g} s, stability limit {stable_time_step(state):.3g} s)")
     segment = _Segment(*(a[:got] for a in out), n_inserts=n_inserts)
     return status, step, int(vertex), float(stress), segment
@@ -225,26 +266,178 @@ def _assemble_at(state: Rod, boundary, time: float) -> Assembled:
     return bc
 
 
+@dataclass
+class _Opening:
+    """A crack running through the section at joint `vertex` since step `start_step`, through at
+    `end_step`; moments = the compiled loop's coh_real row, state its coh_state row; `event` is
+    the index of its FractureEvent."""
+
+    vertex: int
+    start_step: int
+    end_step: int
+    moments: np.ndarray
+    state: np.ndarray
+    event: int
+
+
+def _start_opening(state: Rod, vertex: int, step: int, dt: float, opening_time: float,
+                   event: int) -> _Opening:
+    """The crack-start moments of a joint: 2 EI kb / l and 2 GJ m / l, and its energies."""
+    mat = state.material
+    vor = state.rest_lengths[vertex - 1] + state.rest_lengths[vertex]
+    kb = state.curvature_binormal[vertex]
+    twist = state.twist[vertex] - state.twist[vertex - 1] + state.reference_twist[vertex]
+    cb, ct = mat.bending_stiffness / vor, mat.twist_stiffness / vor
+    moments = np.zeros(kernels.N_COH_REAL)
+    moments[0:3] = 2.0 * cb * kb
+    moments[kernels.COH_T0] = 2.0 * ct * twist
+    moments[kernels.COH_EB0] = cb * float(kb @ kb)
+    moments[kernels.COH_ET0] = ct * twist * twist
+    moments[kernels.COH_START] = step * dt
+    n_open = max(1, int(np.ceil(opening_time / dt - 1e-9)))
+    q0 = moments[kernels.COH_EB0] + moments[kernels.COH_ET0]
+    return _Opening(vertex, step, step + n_open, moments, np.array([0.0, q0, 1.0]), event)
+
+
+class _CascadeRun:
+    """The state of one cascade between calls of the compiled loop: the rod, its boundary arrays,
+    strengths, cracks that are opening, and the history so far."""
+
+    def __init__(self, state: Rod, boundary, strength: np.ndarray, lam: float, code: int,
+                 dt: float, sample_every: int, opening_time: float, freeze_fragments: bool,
+                 incubation_time: float = 0.0, initial_stress: np.ndarray | None = None):
+        self.state, self.boundary, self.strength = state, boundary, strength
+        self.lam, self.code, self.dt, self.sample_every = lam, code, dt, sample_every
+        self.opening_time, self.freeze_fragments = opening_time, freeze_fragments
+        self.bc = _assemble_at(state, boundary, 0.0)
+        # stress history of the incubation-time criterion: before t = 0 the rod was at rest in
+        # the loaded state, so every slot starts at the initial stress
+        n_avg = max(1, int(round(incubation_time / dt)))
+        start = np.zeros(state.n_vertices) if initial_stress is None else initial_stress
+        self.ring = np.repeat(start[:, None], n_avg, axis=1)
+        self.ring_sum = self.ring.sum(axis=1)
+        self.ring_info = np.array([0, -1], dtype=np.int64)
+        self.energy = np.zeros(kernels.N_ENERGY)
+        self.segments: list[_Segment] = []
+        self.events: list[FractureEvent] = []
+        self.inserts: list[int] = []
+        self.openings: list[_Opening] = []
+        self.frozen_kinetic = 0.0
+        self.kappa_c = float("nan")
+        self.after_first = None
+        self.step = 0
+        self.skip_entry = False
+
+    def candidates(self) -> np.ndarray:
+        """Joints that may break now (M,) bool."""
+        return fracture_candidates(self.state, self.lam, [o.vertex for o in self.openings])
+
+    def run(self, n_steps: int, fracture_on: bool, stop_when_done: bool) -> None:
+        """Advance to global step n_steps (or until nothing can break any more), cracking and splitting."""
+        while True:
+            status, self.step, vertex, stress, segment = _run_stretch(
+                self.state, self.bc, self.strength, self.candidates(), self.code, 0.0, self.dt,
+                self.step, n_steps, self.sample_every, self.skip_entry, self.energy, fracture_on,
+                len(self.inserts), self.openings, self.opening_time, self._ring())
+            self.segments.append(segment)
+            self.skip_entry = True
+            if status == kernels.STATUS_OK:
+                return
+            if status == kernels.STATUS_STOPPED:
+                self._crack(vertex, stress)
+            else:
+                opening = self.openings.pop(vertex)
+                self._split(opening.vertex, float(opening.state[kernels.COH_WORK]), opening.event)
+            if stop_when_done and not self.openings and not np.any(self.candidates()):
+                self.segments.append(_run_stretch(
+                    self.state, self.bc, self.strength, self.candidates(), self.code, 0.0,
+                    self.dt, self.step, self.step, 1, False, self.energy, False,
+                    len(self.inserts), self.openings, self.opening_time, self._ring())[4])
+                return
+
+    def _ring(self) -> tuple:
+        """The incubation-time stress history for the compiled loop."""
+        return self.ring, self.ring_sum, self.ring_info
+
+    def _crack(self, vertex: int, stress: float) -> None:
+        """A crack starts at a joint: an event; the split now (paper model) or after the opening time."""
+        state, time = self.state, self.step * self.dt
+        if not self.events:
+            self.kappa_c = float(state.curvature()[vertex])
+        self.events.append(FractureEvent(time, float(state.arc_length[vertex]), stress,
+                                         float(self.strength[vertex]),
+                                         int(state.piece_of_vertex()[vertex]), 0.0))
+        event = len(self.events) - 1
+        if self.opening_time > 0.0:
+            self.openings.append(_start_opening(state, vertex, self.step, self.dt,
+                                                self.opening_time, event))
+            if event == 0:
+                self.after_first = self._snapshot()
+            return
+        self._split(vertex, joint_energy(state, vertex), event)
+        if event == 0:
+            self.after_first = self._snapshot()
+
+    def _split(self, vertex: int, released: float, event: int) -> None:
+        """Cut the rod at a joint (its crack is through), then freeze pieces that came loose."""
+        self.state = self.state.split_at(vertex)
+        self.strength = np.insert(self.strength, vertex + 1, self.strength[vertex])
+        self.ring = np.insert(self.ring, vertex + 1, self.ring[vertex], axis=0)
+        self.ring_sum = np.insert(self.ring_sum, vertex + 1, self.ring_sum[vertex])
+        self.inserts.append(vertex + 1)
+        for o in self.openings:
+            if o.vertex > vertex:
+                o.vertex += 1
+        self.bc = _assemble_at(self.state, self.boundary, self.step * self.dt)
+        self.events[event] = replace(self.events[event], released_energy=max(float(released), 0.0))
+        if self.freeze_fragments:
+            self.frozen_kinetic += _freeze_loose_pieces(self.state, self.bc)
+
+    def _snapshot(self) -> "_CascadeRun":
+        """A copy of this run just after the first crack started, for the companion run behind C."""
+        twin = copy.copy(self)
+        twin.state = self.state.copy()
+        twin.bc = _assemble_at(twin.state, self.boundary, self.step * self.dt)
+        twin.strength = self.strength.copy()
+        twin.ring, twin.ring_sum, twin.ring_info = (self.ring.copy(), self.ring_sum.copy(),
+                                                    self.ring_info.copy())
+        twin.energy = np.zeros(kernels.N_ENERGY)
+        twin.segments, twin.inserts, twin.events = [], [], list(self.events)
+        twin.openings = [_Opening(o.vertex, o.start_step, o.end_step, o.moments.copy(),
+                                  o.state.copy(), o.event) for o in self.openings]
+        twin.after_first = None
+        twin.skip_entry = True
+        return twin
+
+    def history(self) -> dict:
+        """The sampled history in the final vertex layout."""
+        return _merge(self.segments, self.inserts, self.state.n_vertices)
+
+
 def run_cascade(rod: Rod, boundary, sigma_c, min_fragment_length: float, *,
-                criterion: str = "paper", duration: float = 2e-3, dt: float = 1e-6,
+                criterion: str = "paper", duration: float = 2e-3, dt: float | None = None,
                 sample_interval: float | None = 1e-5, freeze_fragments: bool = True,
                 strength_disorder: float = 0.0, shape_disorder: float = 0.0,
-                seed: int | None = None,
-                stop_when_done: bool = True) -> CascadeResult:
+                seed: int | None = None, stop_when_done: bool = True,
+                fracture_model: "str | FractureModel | None" = None) -> CascadeResult:
     """Run the cascade from a loaded rod (copied) under its boundary conditions.
 
     sigma_c: critical stress [Pa] (float, or "replay": the rod's own peak stress, so that it
     breaks at t = 0 where it is most stressed, as in the paper's simulations); min_fragment_length
     lambda [m]; strength_disorder: relative spread of sigma_c along the rod; shape_disorder: [m]
-    of random vertex displacement; seed makes both reproducible. Runs until no joint can break
-    any more (stop_when_done) or for duration [s].
+    of random vertex displacement; seed makes both reproducible; dt [s] defaults to
+    resolution.auto_time_step; fracture_model: "dynamic"
+    (default: incubation-time criterion, a crack takes 2 r / crack speed to cut the section),
+    "paper" (instantaneous) or a fracture.FractureModel (see fracture.py, section 3). Runs until no joint can break any more (stop_when_done) or
+    for duration [s].
     """
     code = criterion_code(criterion)
     criterion = criterion_name(code)
+    model = make_fracture_model(fracture_model)
     lam = require_nonnegative("min_fragment_length", min_fragment_length, "m")
     if lam >= rod.material.length:
         raise ParameterError(f"min_fragment_length must be in [0, length = {rod.material.length:g} m), got {lam:g} m")
-    dt = check_time_step(rod, dt)
+    dt = check_time_step(rod, auto_time_step(rod.material, rod.n_elements, model) if dt is None else dt)
     duration = require_positive("duration", duration, "s")
     strength_disorder = require_nonnegative("strength_disorder", strength_disorder)
     shape_disorder = require_nonnegative("shape_disorder", shape_disorder, "m")
@@ -273,73 +466,54 @@ def run_cascade(rod: Rod, boundary, sigma_c, min_fragment_length: float, *,
         nominal = require_positive("sigma_c", sigma_c, "Pa")
         strength = strength_profile(state.n_vertices, nominal, strength_disorder, rng)
 
-    energy = np.zeros(kernels.N_ENERGY)
-    segments: list[_Segment] = []
-    events: list[FractureEvent] = []
-    inserts: list[int] = []
-    frozen_kinetic = 0.0
-    kappa_c, after_first = float("nan"), None
-    step, skip_entry = 0, False
-    while True:
-        status, step, vertex, stress, segment = _run_stretch(
-            state, bc, strength, lam, code, 0.0, dt, step, n_steps, sample_every, skip_entry,
-            energy, True, len(inserts))
-        segments.append(segment)
-        if status == kernels.STATUS_OK:
-            break
-        time = step * dt
-        piece = int(state.piece_of_vertex()[vertex])
-        if not events:
-            kappa_c = float(state.curvature()[vertex])
-        position = float(state.arc_length[vertex])
-        critical = float(strength[vertex])
-        released = joint_energy(state, vertex)
-        state = state.split_at(vertex)
-        strength = np.insert(strength, vertex + 1, strength[vertex])
-        inserts.append(vertex + 1)
-        bc = _assemble_at(state, boundary, time)
-        events.append(FractureEvent(time, position, stress, critical, piece, float(released)))
-        if len(events) == 1:
-            after_first = (state.copy(), bc, kappa_c, position, lam, code, time, dt, strength)
-        if freeze_fragments:
-            frozen_kinetic += _freeze_loose_pieces(state, bc)
-        skip_entry = True
-        if stop_when_done and not np.any(fracture_candidates(state, lam)):
-            segments.append(_run_stretch(state, bc, strength, lam, code, 0.0, dt, step, step, 1,
-                                         False, energy, False, len(inserts))[4])
-            break
-
-    history = _merge(segments, inserts, state.n_vertices)
+    run = _CascadeRun(state, boundary, strength, lam, code, dt, sample_every,
+                      model.opening_time(mat), freeze_fragments, model.averaging_time(), stresses)
+    run.run(n_steps, True, stop_when_done)
+    history = run.history()
     stress_hist = stress_profile(history["curvature"], history["twist_density"], mat, criterion)
+    state = run.state
     return CascadeResult(
-        events=events, fragment_lengths=state.piece_lengths(), stress=stress_hist,
-        arc_length=state.arc_length, kappa_c=kappa_c, sigma_c=nominal,
+        events=run.events, fragment_lengths=state.piece_lengths(), stress=stress_hist,
+        arc_length=state.arc_length, kappa_c=run.kappa_c, sigma_c=nominal,
         min_fragment_length=lam, initial=initial, final=state,
-        frozen_kinetic_energy=frozen_kinetic, criterion=criterion,
+        frozen_kinetic_energy=run.frozen_kinetic, criterion=criterion,
         settings={"dt": dt, "duration": duration, "freeze_fragments": freeze_fragments,
                   "strength_disorder": strength_disorder, "shape_disorder": shape_disorder,
-                  "seed": seed},
-        after_first_fracture=after_first, **history)
+                  "seed": seed, "n_elements": int(rod.n_elements), "dt_s": dt,
+                  "edges_per_lambda": lam * rod.n_elements / mat.length, **model.summary(mat)},
+        after_first_fracture=run.after_first, **history)
 
 
-def _post_fracture_curvature_ratio(state: Rod, bc: Assembled, kappa_c: float, crack: float,
-                                   lam: float, code: int, time: float, dt: float,
-                                   strength: np.ndarray) -> float:
+def _post_fracture_curvature_ratio(run: _CascadeRun) -> tuple[float, float]:
     """C: max curvature at joints where a second crack would be admissible, over the time the
-    bending waves at k_0 = 2 pi / lambda take to reach the held ends, without further fracture."""
-    probe = state.copy()
-    s = probe.arc_length
-    distance = max(crack - s[0], s[-1] - crack)
-    wave_lambda = lam if lam > 0 else 2 * float(np.min(probe.rest_lengths[probe.link_on]))
-    t_arrive = theory.bending_packet_time(probe.material, wave_lambda, distance)
-    n_steps = max(1, int(round(t_arrive / dt)))
-    bc = _assemble_at(probe, bc.conditions, time)
-    _, _, _, _, seg = _run_stretch(probe, bc, strength, lam, code, time, dt, 0, n_steps, 1,
-                                   True, np.zeros(kernels.N_ENERGY), False, 0)
-    ok = fracture_candidates(state, lam)
-    if not np.any(ok) or seg.curvature.size == 0:
-        return float("nan")
-    return float(np.max(seg.curvature[:, ok]) / kappa_c)
+    bending waves at k_0 = 2 pi / lambda take to reach the held ends, without further fracture.
+    With an incubation time the curvature is averaged over it first, as the criterion averages
+    the stress (before the crack the rod was at rest, so the window is padded with the start)."""
+    state, lam, first = run.state, run.lam, run.events[0]
+    s = state.arc_length
+    distance = max(first.position - s[0], s[-1] - first.position)
+    wave_lambda = lam if lam > 0 else 2 * float(np.min(state.rest_lengths[state.link_on]))
+    t_arrive = theory.bending_packet_time(state.material, wave_lambda, distance)
+    probe = run._snapshot()
+    probe.sample_every = 1
+    probe.run(run.step + max(1, int(round(t_arrive / run.dt))), False, False)
+    curvature = probe.history()["curvature"]
+    ok = fracture_candidates(probe.state, lam, [o.vertex for o in probe.openings])
+    if not np.any(ok) or curvature.size == 0:
+        return float("nan"), float("nan")
+    peak = float(np.max(curvature[:, ok]) / run.kappa_c)
+    window = run.ring.shape[1]
+    if window > 1:
+        return float(np.max(trailing_mean(curvature[:, ok], window)) / run.kappa_c), peak
+    return peak, peak
+
+
+def trailing_mean(history: np.ndarray, window: int) -> np.ndarray:
+    """Mean over the last `window` samples along axis 0 (S, ...), the first sample repeated before the start."""
+    padded = np.concatenate([np.repeat(history[:1], window - 1, axis=0), history])
+    total = np.cumsum(padded, axis=0)
+    total = np.concatenate([np.zeros_like(total[:1]), total])
+    return (total[window:] - total[:-window]) / window
 
 
 def _lambda(material, min_fragment_length: float | None) -> float:
@@ -352,30 +526,38 @@ def _lambda(material, min_fragment_length: float | None) -> float:
 
 
 def replay(material, end_distance: float, twist: float = 0.0, *,
-           min_fragment_length: float | None = None, n_elements: int = 50,
-           criterion: str = "paper", **options) -> CascadeResult:
+           min_fragment_length: float | None = None, n_elements: "int | str" = "auto",
+           criterion: str = "paper", fracture_model: "str | FractureModel | None" = None,
+           dt: float | None = None, **options) -> CascadeResult:
     """Replay an experiment: the rod twisted by Tw [rad] broke at end distance D [m]; its
     equilibrium there is on the point of fracture (sigma_c = its peak stress, the paper's
-    simulations). options go to run_cascade (duration, dt, seed, disorder, ...)."""
+    simulations). n_elements and dt default to a converged resolution (resolution.resolve);
+    options go to run_cascade (duration, seed, disorder, ...)."""
     from .statics import loaded_equilibrium
 
     lam = _lambda(material, min_fragment_length)
-    eq = loaded_equilibrium(material, end_distance, twist, n_elements=n_elements, criterion=criterion)
-    result = run_cascade(eq.rod, eq.boundary, "replay", lam, criterion=criterion, **options)
-    result.settings.update(end_distance=eq.end_distance, twist=twist, mode="replay")
+    res = resolve(material, lam, n_elements, dt, fracture_model)
+    eq = loaded_equilibrium(material, end_distance, twist, n_elements=res.n_elements, criterion=criterion)
+    result = run_cascade(eq.rod, eq.boundary, "replay", lam, criterion=criterion, dt=res.dt,
+                         fracture_model=fracture_model, **options)
+    result.settings.update(end_distance=eq.end_distance, twist=twist, mode="replay", **res.summary())
     return result
 
 
 def predict(material, twist: float = 0.0, *, critical_stress: float | None = None,
-            min_fragment_length: float | None = None, n_elements: int = 50,
-            criterion: str = "paper", **options) -> CascadeResult:
+            min_fragment_length: float | None = None, n_elements: "int | str" = "auto",
+            criterion: str = "paper", fracture_model: "str | FractureModel | None" = None,
+            dt: float | None = None, **options) -> CascadeResult:
     """Predict an experiment: twist by Tw [rad], bend quasi-statically until the peak stress
-    reaches sigma_c [Pa] (default the material's critical_stress), then the cascade."""
+    reaches sigma_c [Pa] (default the material's critical_stress), then the cascade; n_elements
+    and dt default to a converged resolution (resolution.resolve)."""
     from .statics import fracture_end_distance
 
     lam = _lambda(material, min_fragment_length)
+    res = resolve(material, lam, n_elements, dt, fracture_model)
     end_distance, eq = fracture_end_distance(material, critical_stress, twist, criterion=criterion,
-                                             n_elements=n_elements)
-    result = run_cascade(eq.rod, eq.boundary, "replay", lam, criterion=criterion, **options)
-    result.settings.update(end_distance=end_distance, twist=twist, mode="predict")
+                                             n_elements=res.n_elements)
+    result = run_cascade(eq.rod, eq.boundary, "replay", lam, criterion=criterion, dt=res.dt,
+                         fracture_model=fracture_model, **options)
+    result.settings.update(end_distance=end_distance, twist=twist, mode="predict", **res.summary())
     return result

@@ -134,7 +134,9 @@ def simulate(rod: Rod, boundary=(), *, duration: float | None = None, n_steps: i
     status, step, got, _, _ = kernels.integrate(
         *_run_arrays(state, bc), float(t0), dt, 0, n_steps, sample_every, int(check_every),
         out_t, out_x, out_theta, out_kappa, out_tw, out_energy, False,
-        np.zeros(kernels.N_ENERGY), False, no_fracture, np.ones(m), 0, 0.0, 0.0, 0.0)
+        np.zeros(kernels.N_ENERGY), False, no_fracture, np.ones(m), 0, 0.0, 0.0, 0.0,
+        np.zeros((0, 2), dtype=np.int64), np.zeros((0, kernels.N_COH_REAL)), np.zeros((0, 3)), 1.0,
+        np.zeros((m, 1)), np.zeros(m), np.zeros(2, dtype=np.int64))
     if status != kernels.STATUS_OK:
         what = ("positions became non-finite" if status == kernels.STATUS_NONFINITE
                 else f"an edge strain passed {kernels.MAX_STRAIN:g}")

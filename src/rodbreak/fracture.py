@@ -7,11 +7,12 @@ the critical curves kappa_c(theta'). Section 2 (below, added separately): the fr
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numba import njit
 
-from .material import Material, ParameterError, require_positive
+from .material import Material, ParameterError, require_nonnegative, require_positive
 
 # =======================================================================================
 # Section 1: stress criteria
@@ -197,10 +198,157 @@ def find_fracture(candidate, kb, ref_twist, theta, rest_length, inv_sigma_c2, co
     return best, math.sqrt(best_sq)
 
 
-def fracture_candidates(rod, min_length: float) -> np.ndarray:
-    """Joints where a crack would leave two pieces of at least min_length [m] on a moving piece (M,) bool."""
+@njit(cache=True)
+def find_fracture_averaged(candidate, kb, ref_twist, theta, rest_length, inv_sigma_c2, code, E, mu,
+                           r, ring, ring_sum, ring_info, step):
+    """As find_fracture, with the incubation-time criterion: the stress averaged over the last
+    ring.shape[1] checks (ring (M, n) holds them, ring_sum (M,) their sums; ring_info = (next slot,
+    last step recorded)) must reach the critical stress. A single slot is the instantaneous rule."""
+    n_avg = ring.shape[1]
+    if n_avg <= 1:
+        return find_fracture(candidate, kb, ref_twist, theta, rest_length, inv_sigma_c2, code,
+                             E, mu, r)
+    slot = ring_info[0]
+    record = step > ring_info[1]
+    best = NO_FRACTURE
+    best_ratio = 1.0
+    best_stress = 0.0
+    for i in range(1, candidate.shape[0] - 1):
+        if not candidate[i]:
+            continue
+        if record:
+            vor = rest_length[i - 1] + rest_length[i]
+            kappa2 = 4.0 * (kb[i, 0] ** 2 + kb[i, 1] ** 2 + kb[i, 2] ** 2) / (vor * vor)
+            tw = 2.0 * (theta[i] - theta[i - 1] + ref_twist[i]) / vor
+            stress = math.sqrt(stress_squared(code, kappa2, tw, E, mu, r))
+            ring_sum[i] += stress - ring[i, slot]
+            ring[i, slot] = stress
+        mean = ring_sum[i] / n_avg
+        ratio = mean * mean * inv_sigma_c2[i]
+        if ratio >= best_ratio:
+            best, best_ratio, best_stress = i, ratio, mean
+    if record:
+        ring_info[0] = (slot + 1) % n_avg
+        ring_info[1] = step
+    return best, best_stress
+
+
+def fracture_candidates(rod, min_length: float, opening=()) -> np.ndarray:
+    """Joints where a crack would leave two pieces of at least min_length [m] on a moving piece (M,) bool.
+
+    The rule is in rest arc length: a joint at s is a candidate if s - s_a >= lambda and
+    s_b - s >= lambda, where s_a, s_b are the nearest cracks (or rod ends) on either side; joints
+    whose cracks are still opening (vertex indices `opening`) count as cracks already.
+    """
     s = rod.arc_length
     start, end = rod.piece_bounds()
     joint = np.zeros(rod.n_vertices, dtype=np.bool_)
     joint[1:-1] = rod.link_on[:-1] & rod.link_on[1:]
-    return joint & ~rod.frozen_vertex & (s - start >= min_length) & (end - s >= min_length)
+    reach = min_length * (1.0 - 1e-9)  # a joint exactly lambda away is admissible despite rounding
+    ok = joint & ~rod.frozen_vertex & (s - start >= reach) & (end - s >= reach)
+    if len(opening):
+        piece = rod.piece_of_vertex()
+        for v in opening:
+            same = piece == piece[v]
+            ok &= ~(same & (np.abs(s - s[v]) < reach))
+            ok[v] = False
+    return ok
+
+
+# =======================================================================================
+# Section 3: how a crack starts and opens (the fracture model)
+# =======================================================================================
+#
+# "paper": a joint breaks in the step its stress reaches sigma_c and is disconnected within that
+#   step, as in the paper's simulations. The bending and twisting moments at the crack drop to
+#   zero at once. The Euler-Bernoulli bending equation has no short-wave cut-off (group velocity
+#   2 k sqrt(EI / rho A)), so this step excites every wavenumber the mesh carries; on a mesh of
+#   edge h the fastest of them run at about 2 sqrt(EI / rho A) / h and reach a joint lambda away
+#   at t ~ lambda h / (2 sqrt(EI / rho A)), earlier at every refinement. Outcomes are then a
+#   property of the mesh (the paper's 50 elements filter these waves without saying so).
+#
+# "dynamic" (default): the two standard ingredients of dynamic brittle fracture.
+#   1. Finite opening time. A crack running at speed v_c crosses the section in
+#      tau_o = 2 r / v_c. While it does, the ligament carries a decaying share of the moments
+#      the section carried when the crack started, M(t) = M0 (1 + cos(pi t / tau_o)) / 2, and
+#      the force; at t = tau_o the section is cut and both new ends are free. Bending waves
+#      are then excited only up to k ~ (tau_o sqrt(EI / rho A))^(-1/2), a physical cut-off that
+#      a fine enough mesh resolves. v_c defaults to half the Rayleigh speed, typical of the
+#      terminal speed of cracks in brittle amorphous solids (Fineberg & Marder, Phys. Rep.
+#      313, 1, 1999; Freund, Dynamic Fracture Mechanics, 1990): tau_o = 3.1 us for spaghetti.
+#   2. Incubation time. A brittle solid does not break under a stress pulse shorter than its
+#      incubation time tau_i however high the peak: the criterion is that the stress averaged
+#      over the last tau_i reaches sigma_c (Petrov & Morozov, J. Appl. Mech. 61, 710, 1994;
+#      Morozov & Petrov, Dynamics of Fracture, Springer, 2000). Measured tau_i of brittle
+#      glassy polymers (PMMA, Homalite-100, whose moduli are close to spaghetti's) are about
+#      10 us, the default. Under quasi-static loading the average is the stress itself, so
+#      kappa_c and the critical curves (Eqs. 3-5) are unchanged; in the cascade the short
+#      dispersive precursor of each release (periods of a few us, wavenumbers beyond the
+#      k r / 2 pi < 0.1 where the paper's Kirchhoff model holds) is averaged out, while the
+#      curvature overshoot of the similarity solution, which lasts tens of us, is not.
+#   The spatial average over the structural size d = 2 K_Ic^2 / (pi sigma_c^2) of the same
+#   criterion is left out: it is well below the edge length of the meshes used here.
+
+FRACTURE_MODELS = ("dynamic", "paper")
+CRACK_SPEED_FRACTION = 0.5  # default crack speed over the Rayleigh speed
+INCUBATION_TIME = 1e-5  # default incubation time [s]
+
+
+@dataclass(frozen=True)
+class FractureModel:
+    """How a crack starts and opens: name "dynamic" (stress averaged over incubation_time [s],
+    moments released over 2 r / crack_speed [m/s]) or "paper" (instantaneous start and cut).
+    None takes the defaults: CRACK_SPEED_FRACTION times the Rayleigh speed and INCUBATION_TIME."""
+
+    name: str = "dynamic"
+    crack_speed: float | None = None
+    incubation_time: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.name not in FRACTURE_MODELS:
+            raise ParameterError(f"fracture_model must be one of {list(FRACTURE_MODELS)}, got {self.name!r}")
+        if self.name == "paper" and (self.crack_speed is not None or self.incubation_time is not None):
+            raise ParameterError("crack_speed and incubation_time apply to fracture_model='dynamic' only; "
+                                 "the paper model breaks instantly")
+        if self.crack_speed is not None:
+            object.__setattr__(self, "crack_speed", require_positive("crack_speed", self.crack_speed, "m/s"))
+        if self.incubation_time is not None:
+            object.__setattr__(self, "incubation_time",
+                               require_nonnegative("incubation_time", self.incubation_time, "s"))
+
+    def speed(self, material: Material) -> float:
+        """Crack speed [m/s] (inf for the paper model)."""
+        if self.name == "paper":
+            return math.inf
+        if self.crack_speed is not None:
+            return self.crack_speed
+        return CRACK_SPEED_FRACTION * material.rayleigh_wave_speed
+
+    def opening_time(self, material: Material) -> float:
+        """tau_o = 2 r / crack speed [s]: how long a crack takes to cut the section (0 for the paper model)."""
+        return 0.0 if self.name == "paper" else 2.0 * material.radius / self.speed(material)
+
+    def averaging_time(self) -> float:
+        """tau_i [s]: the stress is averaged over this long before it is compared with sigma_c (0: not)."""
+        if self.name == "paper":
+            return 0.0
+        return INCUBATION_TIME if self.incubation_time is None else self.incubation_time
+
+    def summary(self, material: Material) -> dict:
+        """JSON-ready description."""
+        return {"fracture_model": self.name,
+                "crack_speed_m_s": None if self.name == "paper" else self.speed(material),
+                "opening_time_s": self.opening_time(material),
+                "incubation_time_s": self.averaging_time()}
+
+
+def fracture_model(spec: "str | FractureModel | None" = None, **options) -> FractureModel:
+    """A FractureModel from a name, a FractureModel or None (the default "dynamic"); options
+    (crack_speed [m/s], incubation_time [s]) override its fields."""
+    if isinstance(spec, FractureModel):
+        return replace(spec, **{k: v for k, v in options.items() if v is not None}) if options else spec
+    if spec is None:
+        spec = "dynamic"
+    if not isinstance(spec, str):
+        raise ParameterError(f"fracture_model must be one of {list(FRACTURE_MODELS)}, got {spec!r}")
+    return FractureModel(spec, **options)

@@ -21,7 +21,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .fracture import find_fracture
+from .fracture import find_fracture_averaged
 
 # fast arithmetic without assuming finite values (blow-up detection must still see NaN and inf)
 FAST = {"contract", "arcp", "nsz", "reassoc"}
@@ -31,7 +31,7 @@ FAST = {"contract", "arcp", "nsz", "reassoc"}
 E_KIN_TRANS, E_KIN_ROT, E_STRETCH, E_BEND, E_TWIST, E_DISSIPATED = 0, 1, 2, 3, 4, 5
 N_ENERGY = 6
 
-STATUS_OK, STATUS_NONFINITE, STATUS_BLOWUP, STATUS_STOPPED = 0, 1, 2, 3
+STATUS_OK, STATUS_NONFINITE, STATUS_BLOWUP, STATUS_STOPPED, STATUS_OPENED = 0, 1, 2, 3, 4
 MAX_STRAIN = 0.5  # an edge stretched or compressed by more than this means the run blew up
 
 
@@ -142,6 +142,48 @@ def stage_twist(theta, d1, tangent, stage_link, stage_axis, stage_angle, s):
 
 
 @njit(cache=True, fastmath=FAST)
+def add_joint_moment(i, mx, my, mz, tmom, tangent, length, kb, force, torque):
+    """Add the forces and torques of a generalised moment at joint i: (mx, my, mz) [J] conjugate to
+    kb_i and tmom [J] conjugate to the joint's twist m_i, i.e. minus the gradient of m . kb_i + tmom m_i."""
+    la, lb = length[i - 1], length[i]
+    ax, ay, az = tangent[i - 1, 0] * la, tangent[i - 1, 1] * la, tangent[i - 1, 2] * la
+    bx, by, bz = tangent[i, 0] * lb, tangent[i, 1] * lb, tangent[i, 2] * lb
+    kx, ky, kz = kb[i, 0], kb[i, 1], kb[i, 2]
+    den = la * lb + ax * bx + ay * by + az * bz
+    # d(m . kb)/da = (2 b x m - (m . kb)(|b|/|a| a + b)) / den, and likewise for b
+    mk = mx * kx + my * ky + mz * kz
+    bmx, bmy, bmz = cross3(bx, by, bz, mx, my, mz)
+    max_, may, maz = cross3(mx, my, mz, ax, ay, az)
+    ra, rb = lb / la, la / lb
+    gax = (2.0 * bmx - mk * (ra * ax + bx)) / den
+    gay = (2.0 * bmy - mk * (ra * ay + by)) / den
+    gaz = (2.0 * bmz - mk * (ra * az + bz)) / den
+    gbx = (2.0 * max_ - mk * (rb * bx + ax)) / den
+    gby = (2.0 * may - mk * (rb * by + ay)) / den
+    gbz = (2.0 * maz - mk * (rb * bz + az)) / den
+    # twist: m = theta_i - theta_{i-1} + ref_twist_i, dm/de_{i-1} = kb / (2|a|), dm/de_i = kb / (2|b|)
+    torque[i] -= tmom
+    torque[i - 1] += tmom
+    wa = tmom / (2.0 * la)
+    wb = tmom / (2.0 * lb)
+    gax += wa * kx
+    gay += wa * ky
+    gaz += wa * kz
+    gbx += wb * kx
+    gby += wb * ky
+    gbz += wb * kz
+    force[i - 1, 0] += gax
+    force[i - 1, 1] += gay
+    force[i - 1, 2] += gaz
+    force[i, 0] += gbx - gax
+    force[i, 1] += gby - gay
+    force[i, 2] += gbz - gaz
+    force[i + 1, 0] -= gbx
+    force[i + 1, 1] -= gby
+    force[i + 1, 2] -= gbz
+
+
+@njit(cache=True, fastmath=FAST)
 def internal_forces(x, theta, link_on, tangent, length, kb, ref_twist, d1, rest_length,
                     stiffness, stage_link, stage_axis, stage_angle, force, torque, energy):
     """Forces (M,3) [N] and torques (M-1,) [N m] of all elastic terms; energy[2:5] gets stretch, bend, twist [J].
@@ -169,50 +211,16 @@ def internal_forces(x, theta, link_on, tangent, length, kb, ref_twist, d1, rest_
     for i in range(1, n_links):
         if not (link_on[i - 1] and link_on[i]):
             continue
-        la, lb = length[i - 1], length[i]
-        ax, ay, az = tangent[i - 1, 0] * la, tangent[i - 1, 1] * la, tangent[i - 1, 2] * la
-        bx, by, bz = tangent[i, 0] * lb, tangent[i, 1] * lb, tangent[i, 2] * lb
         kx, ky, kz = kb[i, 0], kb[i, 1], kb[i, 2]
-        k2 = kx * kx + ky * ky + kz * kz
         vor = rest_length[i - 1] + rest_length[i]
-        den = la * lb + ax * bx + ay * by + az * bz
-        # bending: gradients of EI |kb|^2 / vor with respect to the edges a = e_{i-1}, b = e_i
         cb = ei / vor
-        e_bend += cb * k2
-        g = 2.0 * cb / den
-        bkx, bky, bkz = cross3(bx, by, bz, kx, ky, kz)
-        kax, kay, kaz = cross3(kx, ky, kz, ax, ay, az)
-        ra, rb = lb / la, la / lb
-        gax = g * (2.0 * bkx - k2 * (ra * ax + bx))
-        gay = g * (2.0 * bky - k2 * (ra * ay + by))
-        gaz = g * (2.0 * bkz - k2 * (ra * az + bz))
-        gbx = g * (2.0 * kax - k2 * (rb * bx + ax))
-        gby = g * (2.0 * kay - k2 * (rb * by + ay))
-        gbz = g * (2.0 * kaz - k2 * (rb * bz + az))
-        # twist: m = theta_i - theta_{i-1} + ref_twist_i, dm/de_{i-1} = kb / (2|a|), dm/de_i = kb / (2|b|)
+        e_bend += cb * (kx * kx + ky * ky + kz * kz)
         m = theta[i] - theta[i - 1] + ref_twist[i]
         ct = gj / vor
         e_twist += ct * m * m
-        dedm = 2.0 * ct * m
-        torque[i] -= dedm
-        torque[i - 1] += dedm
-        wa = dedm / (2.0 * la)
-        wb = dedm / (2.0 * lb)
-        gax += wa * kx
-        gay += wa * ky
-        gaz += wa * kz
-        gbx += wb * kx
-        gby += wb * ky
-        gbz += wb * kz
-        force[i - 1, 0] += gax
-        force[i - 1, 1] += gay
-        force[i - 1, 2] += gaz
-        force[i, 0] += gbx - gax
-        force[i, 1] += gby - gay
-        force[i, 2] += gbz - gaz
-        force[i + 1, 0] -= gbx
-        force[i + 1, 1] -= gby
-        force[i + 1, 2] -= gbz
+        # bending energy cb |kb|^2 has the generalised moment 2 cb kb, twist ct m^2 has 2 ct m
+        add_joint_moment(i, 2.0 * cb * kx, 2.0 * cb * ky, 2.0 * cb * kz, 2.0 * ct * m, tangent,
+                         length, kb, force, torque)
     for s in range(stage_link.shape[0]):
         j = stage_link[s]
         psi = stage_twist(theta, d1, tangent, stage_link, stage_axis, stage_angle, s)
@@ -236,6 +244,58 @@ def internal_forces(x, theta, link_on, tangent, length, kb, ref_twist, d1, rest_
     energy[E_STRETCH] = e_stretch
     energy[E_BEND] = e_bend
     energy[E_TWIST] = e_twist
+
+
+# Cracks that are opening (fracture model "opening", see fracture.py): joint coh_int[k, 0] transmits,
+# instead of its elastic moments, the moments it carried when the crack started, scaled by
+# release_scale; the crack is through (the vertex is split) at global step coh_int[k, 1].
+# coh_real[k] = (m0 (3), T0, Eb0, Et0, t_start): generalised moments [J], the joint's bending and
+# twist energy [J] at the start and the start time [s]. coh_state[k] = (work released into the
+# crack [J], last Q, last scale), Q = m0 . kb + T0 m - Eb0 - Et0.
+COH_VERTEX, COH_END_STEP = 0, 1
+COH_T0, COH_EB0, COH_ET0, COH_START = 3, 4, 5, 6
+N_COH_REAL = 7
+COH_WORK, COH_LAST_Q, COH_LAST_SCALE = 0, 1, 2
+
+
+@njit(cache=True)
+def release_scale(time, start, opening_time):
+    """Fraction of the crack-start moments still carried at time [s]: 1/2 (1 + cos(pi (t - t0) / tau)), 0 after tau."""
+    u = (time - start) / opening_time
+    if u <= 0.0:
+        return 1.0
+    if u >= 1.0:
+        return 0.0
+    return 0.5 * (1.0 + math.cos(math.pi * u))
+
+
+@njit(cache=True, fastmath=FAST)
+def cohesive_forces(coh_int, coh_real, coh_state, time, opening_time, theta, tangent, length, kb,
+                    ref_twist, rest_length, stiffness, force, torque, energy, accumulate):
+    """Replace the elastic moments of opening joints by their decaying crack-start moments (forces,
+    torques and energy[3:5] corrected in place); with accumulate, add the work the decay released."""
+    ei, gj = stiffness[1], stiffness[2]
+    for k in range(coh_int.shape[0]):
+        i = coh_int[k, COH_VERTEX]
+        kx, ky, kz = kb[i, 0], kb[i, 1], kb[i, 2]
+        vor = rest_length[i - 1] + rest_length[i]
+        cb, ct = ei / vor, gj / vor
+        m = theta[i] - theta[i - 1] + ref_twist[i]
+        g = release_scale(time, coh_real[k, COH_START], opening_time)
+        mx = g * coh_real[k, 0] - 2.0 * cb * kx
+        my = g * coh_real[k, 1] - 2.0 * cb * ky
+        mz = g * coh_real[k, 2] - 2.0 * cb * kz
+        add_joint_moment(i, mx, my, mz, g * coh_real[k, COH_T0] - 2.0 * ct * m, tangent, length,
+                         kb, force, torque)
+        q_bend = coh_real[k, 0] * kx + coh_real[k, 1] * ky + coh_real[k, 2] * kz - coh_real[k, COH_EB0]
+        q_twist = coh_real[k, COH_T0] * m - coh_real[k, COH_ET0]
+        energy[E_BEND] += g * q_bend - cb * (kx * kx + ky * ky + kz * kz)
+        energy[E_TWIST] += g * q_twist - ct * m * m
+        q = q_bend + q_twist
+        if accumulate:
+            coh_state[k, COH_WORK] += (coh_state[k, COH_LAST_SCALE] - g) * 0.5 * (q + coh_state[k, COH_LAST_Q])
+        coh_state[k, COH_LAST_Q] = q
+        coh_state[k, COH_LAST_SCALE] = g
 
 
 @njit(cache=True)
@@ -302,7 +362,8 @@ def state_is_bad(x, length, rest_length, link_on):
 def verlet_step(x, v, theta, omega, d1, tangent, length, kb, ref_twist, link_on, rest_length,
                 vertex_mass, link_inertia, stiffness, twist_damping, con_vertex, con_normal,
                 con_speed, frozen_vertex, frozen_link, stage_link, stage_axis, stage_angle,
-                stage_rate, dt, force, torque, energy):
+                stage_rate, dt, force, torque, energy, coh_int, coh_real, coh_state, opening_time,
+                time_next):
     """One velocity-Verlet step (twist damping split exactly around it); force/torque hold the old values on entry."""
     decay = math.exp(-twist_damping * dt)  # half step of omega' = -2 b omega
     lost = 0.5 * (1.0 - decay * decay)  # fraction of rotational kinetic energy damped per half step
@@ -329,6 +390,9 @@ def verlet_step(x, v, theta, omega, d1, tangent, length, kb, ref_twist, link_on,
     update_frames(x, link_on, tangent, length, d1, kb, ref_twist)
     internal_forces(x, theta, link_on, tangent, length, kb, ref_twist, d1, rest_length, stiffness,
                     stage_link, stage_axis, stage_angle, force, torque, energy)
+    if coh_int.shape[0] > 0:
+        cohesive_forces(coh_int, coh_real, coh_state, time_next, opening_time, theta, tangent,
+                        length, kb, ref_twist, rest_length, stiffness, force, torque, energy, True)
     for i in range(n):
         if vertex_mass[i] > 0.0:
             for k in range(3):
@@ -370,13 +434,17 @@ def integrate(x, v, theta, omega, d1, tangent, length, kb, ref_twist, link_on,
                              t0, dt, step0, n_steps, sample_every, check_every,
                              out_t, out_x, out_theta, out_kappa, out_tw, out_energy,
                              skip_entry_sample, energy, fracture_on, candidate, inv_sigma_c2,
-                             code, youngs, shear, radius):
+                             code, youngs, shear, radius, coh_int, coh_real, coh_state,
+                             opening_time, ring, ring_sum, ring_info):
     """Verlet steps step0+1 .. n_steps, with the fracture rule checked before every step if fracture_on.
 
     Stops as soon as a candidate joint (M,) reaches its critical stress, inv_sigma_c2 = 1 / sigma_c^2
     per vertex (returns it, the state unchanged after
     the check) or at n_steps. Samples at global steps divisible by sample_every (not the entry
     step if skip_entry_sample); energy[E_DISSIPATED] carries over between calls.
+    Opening cracks (coh_int, coh_real, coh_state, opening_time [s]; see cohesive_forces) carry
+    their decaying moments; the loop returns STATUS_OPENED with vertex = k when crack k is through.
+    The criterion averages the stress over the checks held in ring (M, n) (fracture.find_fracture_averaged).
     Returns (status, step, n_samples, vertex, stress).
     """
     n = x.shape[0]
@@ -385,6 +453,10 @@ def integrate(x, v, theta, omega, d1, tangent, length, kb, ref_twist, link_on,
     update_frames(x, link_on, tangent, length, d1, kb, ref_twist)
     internal_forces(x, theta, link_on, tangent, length, kb, ref_twist, d1, rest_length, stiffness,
                     stage_link, stage_axis, stage_angle, force, torque, energy)
+    if coh_int.shape[0] > 0:
+        cohesive_forces(coh_int, coh_real, coh_state, t0 + step0 * dt, opening_time, theta,
+                        tangent, length, kb, ref_twist, rest_length, stiffness, force, torque,
+                        energy, False)
     step = step0
     n_samples = 0
     while True:
@@ -396,18 +468,29 @@ def integrate(x, v, theta, omega, d1, tangent, length, kb, ref_twist, link_on,
                           out_theta, out_kappa, out_tw, out_energy)
             n_samples += 1
         if fracture_on:
-            vertex, stress = find_fracture(candidate, kb, ref_twist, theta, rest_length,
-                                           inv_sigma_c2, code, youngs, shear, radius)
+            vertex, stress = find_fracture_averaged(candidate, kb, ref_twist, theta, rest_length,
+                                                    inv_sigma_c2, code, youngs, shear, radius,
+                                                    ring, ring_sum, ring_info, step)
             if vertex >= 0:
+                status = state_is_bad(x, length, rest_length, link_on)
+                if status != STATUS_OK:
+                    return status, step, n_samples, -1, 0.0
                 return STATUS_STOPPED, step, n_samples, vertex, stress
         if step >= n_steps:
             return STATUS_OK, step, n_samples, -1, 0.0
         verlet_step(x, v, theta, omega, d1, tangent, length, kb, ref_twist, link_on, rest_length,
                     vertex_mass, link_inertia, stiffness, twist_damping, con_vertex, con_normal,
                     con_speed, frozen_vertex, frozen_link, stage_link, stage_axis, stage_angle,
-                    stage_rate, dt, force, torque, energy)
+                    stage_rate, dt, force, torque, energy, coh_int, coh_real, coh_state,
+                    opening_time, t0 + (step + 1) * dt)
         step += 1
         if step % check_every == 0 or step == n_steps:
             status = state_is_bad(x, length, rest_length, link_on)
             if status != STATUS_OK:
                 return status, step, n_samples, -1, 0.0
+        for k in range(coh_int.shape[0]):
+            if step >= coh_int[k, COH_END_STEP]:
+                status = state_is_bad(x, length, rest_length, link_on)
+                if status != STATUS_OK:
+                    return status, step, n_samples, -1, 0.0
+                return STATUS_OPENED, step, n_samples, k, 0.0

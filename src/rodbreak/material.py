@@ -142,6 +142,12 @@ class Material:
         return math.sqrt(self.youngs_modulus / self.density)
 
     @property
+    def rayleigh_wave_speed(self) -> float:
+        """Rayleigh surface-wave speed c_R ~ c_s (0.862 + 1.14 nu) / (1 + nu) [m/s] (Viktorov's approximation)."""
+        nu = self.poisson_ratio
+        return self.twist_wave_speed * (0.862 + 1.14 * nu) / (1.0 + nu)
+
+    @property
     def bending_constant(self) -> float:
         """sqrt(EI / (rho A)) [m^2/s]; bending waves obey omega = k^2 times this."""
         return math.sqrt(self.bending_stiffness / self.mass_per_length)

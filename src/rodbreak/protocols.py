@@ -13,9 +13,10 @@ import numpy as np
 
 from .boundary import Free, Hinged
 from .cascade import CascadeResult, predict, replay, run_cascade
-from .fracture import critical_stress_value
+from .fracture import FractureModel, critical_stress_value, fracture_model
 from .dynamics import DynamicsResult, simulate
 from .material import Material, ParameterError, preset, require_nonnegative, require_positive
+from .resolution import parse_elements, resolve
 from .theory import kinetic_to_bending_ratio, quench_fragment_length
 from .statics import (end_distance_derivative, equilibrium, fracture_end_distance,
                       loaded_equilibrium)
@@ -26,15 +27,18 @@ class TwistThenBend:
     """Twist the rod by `twist` [rad] on its rotary stages, bend it quasi-statically until the first
     fracture, then the cascade. Either replay a measured end_distance [m] at fracture (the rod is
     taken to break there: sigma_c = its peak stress) or predict with critical_stress [Pa]
-    (default: the material's). min_fragment_length [m] defaults to the material's lambda."""
+    (default: the material's). min_fragment_length [m] defaults to the material's lambda;
+    n_elements ("auto": converged, resolution.resolve) and the fracture model ("dynamic" or
+    "paper", see fracture.py) as in cascade.predict; cascade holds run_cascade's options."""
 
     material: Material
     twist: float = 0.0
     end_distance: float | None = None
     critical_stress: float | None = None
     min_fragment_length: float | None = None
-    n_elements: int = 50
+    n_elements: int | str = "auto"
     criterion: str = "paper"
+    fracture_model: str | FractureModel | None = None
     cascade: dict = field(default_factory=dict)
 
     def run(self) -> CascadeResult:
@@ -42,7 +46,7 @@ class TwistThenBend:
         if self.end_distance is not None and self.critical_stress is not None:
             raise ParameterError("give end_distance (replay) or critical_stress (predict), not both")
         common = dict(min_fragment_length=self.min_fragment_length, n_elements=self.n_elements,
-                      criterion=self.criterion, **self.cascade)
+                      criterion=self.criterion, fracture_model=self.fracture_model, **self.cascade)
         if self.end_distance is not None:
             result = replay(self.material, self.end_distance, self.twist, **common)
         else:
@@ -73,8 +77,9 @@ class Quench:
     v0: float = 3e-3
     min_fragment_length: float | None = None
     lead_periods: float = 1.0
-    n_elements: int = 50
+    n_elements: int | str = "auto"
     criterion: str = "paper"
+    fracture_model: str | FractureModel | None = None
     cascade: dict = field(default_factory=dict)
 
     def run(self) -> CascadeResult:
@@ -85,8 +90,10 @@ class Quench:
         lam = (float(quench_fragment_length(speed, self.lambda0, self.v0))
                if self.min_fragment_length is None else self.min_fragment_length)
         sigma_c = critical_stress_value(self.critical_stress, mat)
+        options = dict(self.cascade)
+        res = resolve(mat, lam, self.n_elements, options.pop("dt", None), self.fracture_model)
         d_fracture, eq_f = fracture_end_distance(mat, sigma_c, self.twist, criterion=self.criterion,
-                                                 n_elements=self.n_elements)
+                                                 n_elements=res.n_elements)
         period = 2.0 * math.pi / mat.bending_mode_frequency(1)
         d_switch = min(d_fracture + speed * lead * period, mat.length * (1.0 - 1e-4))
         eq = equilibrium(mat, d_switch, self.twist, initial=eq_f, criterion=self.criterion)
@@ -98,15 +105,16 @@ class Quench:
         boundary = (Hinged("start", velocity=(0.5 * speed, 0.0, 0.0), twist_angle=0.0),
                     Hinged("end", velocity=(-0.5 * speed, 0.0, 0.0), twist_angle=self.twist))
         rod.velocities += np.array([0.5 * speed, 0.0, 0.0])  # both ends move, at +-speed / 2
-        options = dict(self.cascade)
         duration = (d_switch - d_fracture) / speed * 1.5 + options.pop("duration", 2e-3)
         result = run_cascade(rod, boundary, sigma_c, lam, criterion=self.criterion,
-                             duration=duration, **options)
+                             duration=duration, dt=res.dt, fracture_model=self.fracture_model,
+                             **options)
         first = result.events[0].time if result.events else float("nan")
         result.settings.update(protocol="quench", speed=speed, twist=self.twist,
                                end_distance=d_switch - speed * first if result.events else None,
                                quasi_static_end_distance=d_fracture, switch_end_distance=d_switch,
-                               kinetic_to_elastic=float(kinetic_to_bending_ratio(mat, speed, eq.kappa_max)))
+                               kinetic_to_elastic=float(kinetic_to_bending_ratio(mat, speed, eq.kappa_max)),
+                               **res.summary())
         return result
 
 
@@ -170,6 +178,7 @@ class Release:
 MATERIAL_KEYS = ("length", "radius", "density", "youngs_modulus", "poisson_ratio",
                  "twist_damping", "critical_stress", "min_fragment_length")
 CASCADE_KEYS = ("duration", "dt", "strength_disorder", "shape_disorder", "freeze_fragments")
+MODEL_KEYS = ("fracture_model", "crack_speed", "incubation_time")
 
 
 def run_point(params: dict) -> dict:
@@ -184,8 +193,10 @@ def run_point(params: dict) -> dict:
     seed = params.pop("seed", None)
     if seed is not None:
         options["seed"] = int(seed)
-    common = dict(n_elements=int(params.pop("n_elements", 50)),
-                  criterion=params.pop("criterion", "paper"), cascade=options)
+    model = fracture_model(params.pop("fracture_model", None),
+                           **{k: float(params.pop(k)) for k in MODEL_KEYS[1:] if k in params})
+    common = dict(n_elements=parse_elements(params.pop("n_elements", "auto")),
+                  criterion=params.pop("criterion", "paper"), fracture_model=model, cascade=options)
     params.pop("index", None)
     if protocol == "twist":
         experiment = TwistThenBend(material, twist=float(params.pop("twist", 0.0)),
@@ -201,7 +212,7 @@ def run_point(params: dict) -> dict:
         raise ParameterError(f"protocol must be 'twist' or 'quench', got {protocol!r}")
     if params:
         raise ParameterError(f"unknown settings {sorted(params)}; valid: protocol, material, "
-                             f"{', '.join(MATERIAL_KEYS + CASCADE_KEYS)}, seed, n_elements, "
+                             f"{', '.join(MATERIAL_KEYS + CASCADE_KEYS + MODEL_KEYS)}, seed, n_elements, "
                              "criterion, twist, end_distance, sigma_c, speed, lambda0, v0, lead_periods")
     result = experiment.run()
     lengths = result.fragment_lengths
@@ -213,7 +224,10 @@ def run_point(params: dict) -> dict:
             "min_fragment_length_m": result.min_fragment_length,
             "speed_m_s": result.settings.get("speed"),
             "first_fracture_s": result.events[0].time if result.events else None,
-            "last_fracture_s": result.events[-1].time if result.events else None}
+            "last_fracture_s": result.events[-1].time if result.events else None,
+            "n_elements": result.settings.get("n_elements"), "dt_s": result.settings.get("dt_s"),
+            "edges_per_lambda": result.settings.get("edges_per_lambda"),
+            "fracture_model": result.settings.get("fracture_model")}
 
 
 __all__ = ["TwistThenBend", "Quench", "Release", "ReleaseResult", "run_point"]
