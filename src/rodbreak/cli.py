@@ -54,13 +54,16 @@ MATERIAL_SETTINGS = {
 }
 
 CASCADE_SETTINGS = {
-    "elements": Setting("int", 50, "number of rod elements"),
+    "elements": Setting("elements", "auto", "number of rod elements, or auto (converged)"),
+    "fracture-model": Setting("str", "dynamic", "dynamic (converged) or paper (instantaneous)"),
+    "crack-speed": Setting("speed", None, "crack speed of the dynamic model (half the Rayleigh speed)"),
+    "incubation-time": Setting("time", None, "incubation time of the dynamic model (10 us)"),
     "criterion": Setting("str", "paper", "stress criterion: paper, von_mises, principal"),
     "seed": Setting("int", None, "random seed for disorder"),
     "strength-disorder": Setting("dimensionless", 0.0, "relative spread of sigma_c along the rod"),
     "shape-disorder": Setting("length", 0.0, "random vertex displacement"),
     "duration": Setting("time", 2e-3, "cascade time limit"),
-    "dt": Setting("time", 1e-6, "time step"),
+    "dt": Setting("time", None, "time step (auto: 0.8 of the stability limit, at most 1 us)"),
     "sample-interval": Setting("time", 1e-5, "sampling interval of the history"),
     "free-fragments": Setting("bool", False, "let broken-off fragments move (default: frozen)"),
 }
@@ -74,7 +77,7 @@ RUN_SETTINGS = {
 SHAPE_SETTINGS = {
     "twist": Setting("angle", 0.0, "total twist Tw"),
     "end-distance": Setting("length", None, "end-to-end distance D"),
-    "elements": Setting("int", 50, "number of rod elements"),
+    "elements": Setting("elements", "auto", "number of rod elements, or auto (the cascade's mesh)"),
     "criterion": Setting("str", "paper", "stress criterion"),
     **{k: v for k, v in MATERIAL_SETTINGS.items() if k not in ("min-fragment-length",)},
 }
@@ -117,6 +120,13 @@ def convert(name: str, setting: Setting, value) -> object:
         if isinstance(value, bool):
             return value
         raise UserError(f"{label} must be true or false, got {value!r}")
+    if setting.kind == "elements":
+        from .resolution import parse_elements
+
+        try:
+            return parse_elements(value)
+        except ParameterError as exc:
+            raise UserError(f"{label}: {exc}") from None
     if setting.kind == "int":
         try:
             number = float(value)
@@ -187,7 +197,10 @@ def run(
     end_distance: Optional[str] = Opt(None, help="replay: end distance at fracture, e.g. '18cm'"),
     critical_stress: Optional[str] = Opt(None, help="predict: critical stress, e.g. '19MPa'"),
     min_fragment_length: Optional[str] = Opt(None, help="minimum fragment length, e.g. '3.6cm'"),
-    elements: Optional[int] = Opt(None, help="number of elements (50)"),
+    elements: Optional[str] = Opt(None, help="number of elements, or 'auto' (default): the smallest converged mesh"),
+    fracture_model: Optional[str] = Opt(None, help="'dynamic' (default, converges with the mesh) or 'paper' (instantaneous, 50 elements)"),
+    crack_speed: Optional[str] = Opt(None, help="dynamic model: crack speed, e.g. '450m/s' (half the Rayleigh speed)"),
+    incubation_time: Optional[str] = Opt(None, help="dynamic model: incubation time, e.g. '10us'"),
     material: Optional[str] = Opt(None, help="material preset (spaghetti)"),
     length: Optional[str] = Opt(None), radius: Optional[str] = Opt(None),
     density: Optional[str] = Opt(None), youngs_modulus: Optional[str] = Opt(None),
@@ -227,8 +240,16 @@ def run_experiment(settings: dict):
                                critical_stress=None if replay else settings["critical-stress"],
                                min_fragment_length=settings["min-fragment-length"],
                                n_elements=settings["elements"], criterion=settings["criterion"],
-                               cascade=options)
+                               fracture_model=model_from(settings), cascade=options)
     return experiment.run()
+
+
+def model_from(settings: dict):
+    """The fracture model named by the settings."""
+    from .fracture import fracture_model
+
+    return fracture_model(settings.get("fracture-model"), crack_speed=settings.get("crack-speed"),
+                          incubation_time=settings.get("incubation-time"))
 
 
 def write_run_outputs(result, settings: dict, folder: Path, movie: bool) -> list[str]:
@@ -258,7 +279,8 @@ def shape(
     config: Optional[Path] = Opt(None, help="TOML file with any of the settings below"),
     end_distance: Optional[str] = Opt(None, help="end-to-end distance, e.g. '18cm'"),
     twist: Optional[str] = Opt(None, help="total twist, e.g. '270deg'"),
-    elements: Optional[int] = Opt(None), material: Optional[str] = Opt(None),
+    elements: Optional[str] = Opt(None, help="number of elements, or 'auto' (default): the cascade's converged mesh"),
+    material: Optional[str] = Opt(None),
     length: Optional[str] = Opt(None), radius: Optional[str] = Opt(None),
     density: Optional[str] = Opt(None), youngs_modulus: Optional[str] = Opt(None),
     poisson_ratio: Optional[str] = Opt(None), twist_damping: Optional[str] = Opt(None),
@@ -272,12 +294,19 @@ def shape(
     settings = resolve(SHAPE_SETTINGS, dict(locals()), load_config(config))
     if settings["end-distance"] is None:
         raise UserError("--end-distance is required (e.g. '18cm')")
-    eq = equilibrium(material_from(settings), settings["end-distance"], settings["twist"],
-                     n_elements=settings["elements"], criterion=settings["criterion"])
+    mat = material_from(settings)
+    n = settings["elements"]
+    if n == "auto":
+        from .resolution import resolve as resolution
+
+        lam = mat.min_fragment_length if mat.min_fragment_length is not None else 0.03
+        n = resolution(mat, lam).n_elements
+    eq = equilibrium(mat, settings["end-distance"], settings["twist"], n_elements=n,
+                     criterion=settings["criterion"])
     payload = {"kappa_max_per_m": eq.kappa_max, "end_distance_m": eq.end_distance,
                "twist_rad": eq.twist, "energy_j": eq.energy, "end_force_n": eq.end_force,
                "end_torque_n_m": eq.end_torque, "peak_stress_pa": eq.peak_stress,
-               "iterations": eq.iterations, "residual": eq.residual}
+               "iterations": eq.iterations, "residual": eq.residual, "n_elements": n}
     if figure is not None:
         from .plots import plot_equilibrium, save_figure
 
@@ -447,6 +476,7 @@ def phase_diagram(
     samples: int = Opt(1, help="samples per grid point (with --strength-disorder)"),
     strength_disorder: float = Opt(0.0, help="relative spread of sigma_c along each rod"),
     seed: int = Opt(1), material: str = Opt("spaghetti"),
+    fracture_model: str = Opt("dynamic", help="'dynamic' (converged mesh) or 'paper' (50 elements)"),
     workers: Optional[int] = Opt(None), scheduler: Optional[str] = Opt(None),
     as_json: bool = Opt(False, "--json"),
 ) -> None:
@@ -458,7 +488,8 @@ def phase_diagram(
         out, parse_range(twist, "angle", "--twist"), parse_range(end_distance, "length", "--end-distance"),
         min_fragment_length=parse_quantity(min_fragment_length, "length", "--min-fragment-length"),
         samples=_at_least_one("--samples", samples), strength_disorder=strength_disorder, seed=seed,
-        material=material, workers=workers, scheduler=scheduler, progress=not as_json)
+        material=material, workers=workers, scheduler=scheduler, progress=not as_json,
+        fracture_model=fracture_model)
     emit(summary, as_json, "rodbreak phase-diagram")
 
 
@@ -469,17 +500,20 @@ def quench(
     samples: int = Opt(2, help="samples per speed"),
     strength_disorder: float = Opt(0.02, help="relative spread of sigma_c along each rod"),
     seed: int = Opt(3), material: str = Opt("spaghetti"),
+    fracture_model: str = Opt("dynamic", help="'dynamic' (converged mesh) or 'paper' (50 elements)"),
     workers: Optional[int] = Opt(None), scheduler: Optional[str] = Opt(None),
     as_json: bool = Opt(False, "--json"),
 ) -> None:
-    """Quench scaling: smallest fragment and fragment number against speed with power-law fits (Fig. 2d,e)."""
+    """Quench scaling: smallest fragment and fragment number against speed with power-law fits
+    (Fig. 2d,e); lambda(v) is the model's input, N(v) its prediction."""
     from .reproduce import quench_experiment
     from .units import parse_range
 
     summary = quench_experiment(out, parse_range(speeds, "speed", "--speeds"),
                                 samples=_at_least_one("--samples", samples),
                                 strength_disorder=strength_disorder, seed=seed, material=material,
-                                workers=workers, scheduler=scheduler, progress=not as_json)
+                                workers=workers, scheduler=scheduler, progress=not as_json,
+                                fracture_model=fracture_model)
     emit(summary, as_json, "rodbreak quench")
 
 
@@ -500,9 +534,107 @@ def reproduce(
     for name in ("phase_diagram", "critical_ellipse", "quench"):
         emit({k: v for k, v in report[name].items() if k != "files"}, False, name.replace("_", " "))
     for cascade in report["cascades"]:
+        paper = cascade["paper_model"]
         typer.echo(f"cascade at {cascade['twist_deg']:g} deg: {cascade['n_fragments']} fragments, "
-                   f"C = {cascade['C']:.3f}")
+                   f"C = {cascade['C']:.3f} ({cascade['n_elements']} elements; the paper model at "
+                   f"{paper['n_elements']} elements: {paper['n_fragments']} fragments, C = {paper['C']:.3f})")
+    for name in ("phase_diagram", "quench"):
+        emit({k: v for k, v in report["paper_model"][name].items() if k != "files"}, False,
+             f"{name.replace('_', ' ')}, paper model")
     typer.echo(f"figures, movies, tables and report.json in {out}")
+
+
+CONVERGE_SETTINGS = {
+    "twist": Setting("angle", 0.0, "total twist Tw"),
+    "end-distance": Setting("length", None, "replay: end distance at fracture"),
+    "levels": Setting("str", None, "comma list of element counts (default: auto / 4, / 2, x 1, x 2)"),
+    "fracture-model": CASCADE_SETTINGS["fracture-model"],
+    "crack-speed": CASCADE_SETTINGS["crack-speed"],
+    "incubation-time": CASCADE_SETTINGS["incubation-time"],
+    "criterion": CASCADE_SETTINGS["criterion"],
+    "duration": CASCADE_SETTINGS["duration"],
+    **MATERIAL_SETTINGS,
+}
+
+
+@app.command()
+def converge(
+    config: Optional[Path] = Opt(None, help="TOML file with any of the settings below"),
+    twist: Optional[str] = Opt(None, help="total twist, e.g. '300deg'"),
+    end_distance: Optional[str] = Opt(None, help="replay: end distance at fracture, e.g. '18cm'"),
+    critical_stress: Optional[str] = Opt(None, help="predict: critical stress, e.g. '19MPa' (default: the material's)"),
+    min_fragment_length: Optional[str] = Opt(None, help="minimum fragment length, e.g. '3cm'"),
+    levels: Optional[str] = Opt(None, help="element counts, e.g. '100,200,400,800' (default: auto/4, auto/2, auto, 2 auto)"),
+    fracture_model: Optional[str] = Opt(None, help="'dynamic' (default) or 'paper'"),
+    crack_speed: Optional[str] = Opt(None, help="dynamic model: crack speed"),
+    incubation_time: Optional[str] = Opt(None, help="dynamic model: incubation time"),
+    criterion: Optional[str] = Opt(None, help="paper | von_mises | principal"),
+    duration: Optional[str] = Opt(None, help="cascade time limit (2 ms)"),
+    material: Optional[str] = Opt(None), length: Optional[str] = Opt(None),
+    radius: Optional[str] = Opt(None), density: Optional[str] = Opt(None),
+    youngs_modulus: Optional[str] = Opt(None), poisson_ratio: Optional[str] = Opt(None),
+    twist_damping: Optional[str] = Opt(None),
+    out: Optional[Path] = Opt(None, "--out", help="folder for convergence.csv, convergence.json and convergence.png"),
+    as_json: bool = Opt(False, "--json", help="print a machine-readable report"),
+) -> None:
+    """One experiment at a ladder of meshes: pieces, crack times and positions, kappa_c and C,
+    the change between successive levels, and a verdict."""
+    from .convergence import converge_cascade, plot_convergence
+
+    settings = resolve(CONVERGE_SETTINGS, dict(locals()), load_config(config))
+    ladder = None
+    if settings["levels"] is not None:
+        try:
+            ladder = [int(x) for x in str(settings["levels"]).split(",") if x.strip()]
+        except ValueError:
+            raise UserError(f"--levels must be a comma list of integers, got {settings['levels']!r}") from None
+    mat = material_from(settings)
+    replay = settings["end-distance"] is not None
+    report = converge_cascade(mat, settings["twist"], end_distance=settings["end-distance"],
+                              critical_stress=None if replay else settings["critical-stress"],
+                              min_fragment_length=settings["min-fragment-length"], levels=ladder,
+                              fracture_model=model_from(settings), criterion=settings["criterion"],
+                              duration=settings["duration"])
+    payload = report.summary()
+    if out is not None:
+        from . import io
+        from .plots import save_figure
+
+        out.mkdir(parents=True, exist_ok=True)
+        table = out / "convergence.csv"
+        with io.atomic_write(table, "w") as fh:
+            report.table().to_csv(fh, index=False)
+        report_path = out / "convergence.json"
+        with io.atomic_write(report_path, "w") as fh:
+            json.dump(payload, fh, indent=2, default=_json_default)
+        figure = _as_list(save_figure(plot_convergence(report), out / "convergence.png"))
+        payload["files"] = [str(table), str(report_path)] + [str(p) for p in figure]
+    if as_json:
+        emit(payload, True, "")
+        return
+    print_convergence(report)
+    for path in payload.get("files", []):
+        typer.echo(path)
+
+
+def print_convergence(report) -> None:
+    """The convergence table on the terminal."""
+    from rich.console import Console
+    from rich.table import Table
+
+    table = Table(title=f"rodbreak converge ({report.settings.get('fracture_model')} model)")
+    for name in ("N", "dt (ns)", "edges/lambda", "pieces", "crack times (us)", "kappa_c (1/m)", "C",
+                 "max time change", "ok"):
+        table.add_column(name)
+    for row in report.rows:
+        change = row.get("max_time_change")
+        table.add_row(str(row["n_elements"]), f"{row['dt_s'] * 1e9:.0f}", f"{row['edges_per_lambda']:.1f}",
+                      str(row["n_fragments"]), " ".join(f"{t * 1e6:.1f}" for t in row["crack_times_s"]),
+                      f"{row['kappa_c_per_m']:.4g}", "-" if row["C"] is None else f"{row['C']:.3f}",
+                      "-" if change is None else f"{100 * change:.1f} %", str(row.get("ok", "-")))
+    console = Console()
+    console.print(table)
+    console.print(report.verdict)
 
 
 def _at_least_one(name: str, value: int) -> int:
@@ -519,8 +651,15 @@ def main(argv: list[str] | None = None) -> int:
     from .dynamics import SimulationError
     from .statics import StaticsError
 
+    import warnings
+
+    def one_line(message, category, filename, lineno, file=None, line=None):
+        typer.echo(f"rodbreak: warning: {str(message).splitlines()[0]}", err=True)
+
     try:
-        app(args=argv, standalone_mode=False)
+        with warnings.catch_warnings():
+            warnings.showwarning = one_line
+            app(args=argv, standalone_mode=False)
     except (UserError, ParameterError, StaticsError, SimulationError) as exc:
         return _fail(str(exc))
     except OSError as exc:

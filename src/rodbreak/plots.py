@@ -529,4 +529,7 @@ def plot_quench_scaling(speed, fragment_length, fragment_number, *, length_err=N
         ax.set_ylabel(label)
         ax.legend(fontsize="small")
         ax.grid(True, which="both", alpha=0.3)
+    ax_length.set_title("λ(v) = λ0 (v/v0)^(-1/4) is the model's input,\nnot a prediction",
+                        fontsize="small")
+    ax_number.set_title("N(v): the model's prediction", fontsize="small")
     return fig

@@ -22,6 +22,8 @@ from .plots import (plot_cascade_history, plot_cascade_snapshots, plot_phase_dia
 from .sweep import ensemble_points, grid_points, run_sweep
 
 TASK = "rodbreak.protocols:run_point"
+#: twists of the cascade figures: Feynman's regime and supercritical twist (paper Fig. 1b,d)
+CASCADE_TWISTS_DEG = (0.0, 300.0)
 
 QUICK = {"phase_twists_deg": np.linspace(0, 345, 8), "phase_end_distances": np.linspace(0.165, 0.235, 8),
          "phase_samples": 1, "ellipse_twists_deg": np.linspace(0, 300, 7), "ellipse_samples": 3,
@@ -46,17 +48,27 @@ def _write_summary(folder: Path, summary: dict) -> Path:
     return path
 
 
+def model_axes(fracture_model: str) -> dict:
+    """Sweep axes of a fracture model: 'dynamic' at its automatic (converged) mesh, or 'paper'
+    at the paper's 50 elements."""
+    if fracture_model not in ("dynamic", "paper"):
+        raise ParameterError(f"fracture_model must be 'dynamic' or 'paper', got {fracture_model!r}")
+    return {"fracture_model": [fracture_model], **({"n_elements": [50]} if fracture_model == "paper" else {})}
+
+
 def phase_diagram_experiment(folder, twists, end_distances, *, min_fragment_length: float = 0.03,
                              samples: int = 1, strength_disorder: float = 0.0, seed: int = 1,
                              material: str = "spaghetti", workers: int | None = None,
-                             scheduler=None, progress: bool = True) -> dict:
+                             scheduler=None, progress: bool = True,
+                             fracture_model: str = "dynamic") -> dict:
     """Replayed twist-then-bend cascades over a (twist [rad], end distance [m]) grid: the phase
     diagram of fragment number over (Tw, kappa_c) with the Eq. 3 curve and the Eq. 7 line drawn
     with C measured in the same sweep (paper Fig. 1e)."""
     folder = Path(folder)
     points = grid_points(protocol=["twist"], material=[material], twist=list(map(float, twists)),
                          end_distance=list(map(float, end_distances)),
-                         min_fragment_length=[float(min_fragment_length)])
+                         min_fragment_length=[float(min_fragment_length)],
+                         **model_axes(fracture_model))
     if samples > 1 or strength_disorder > 0:
         points = ensemble_points(points, samples, seed,
                                  {"strength_disorder": ("fixed", float(strength_disorder))})
@@ -76,7 +88,7 @@ def phase_diagram_experiment(folder, twists, end_distances, *, min_fragment_leng
     bins = analysis.phase_diagram(ok, twist="twist", kappa="kappa_c_per_m", fragments="n_fragments",
                                   twist_bins=min(8, len(twists)), kappa_bins=8)
     files.append(str(io.write_table(bins, folder / "phase_diagram_bins.csv")))
-    summary = {"points": len(table), "errors": int(len(table) - len(ok)),
+    summary = {"fracture_model": fracture_model, "points": len(table), "errors": int(len(table) - len(ok)),
                "C": C.value, "C_stderr": C.stderr,
                "binary_onset_twist_deg": math.degrees(theory.binary_onset_twist(mat, C=C.value)),
                "theory_agreement": float((predicted == (ok["n_fragments"] == 2)).mean()),
@@ -150,14 +162,17 @@ def _plot_ellipse(ok: pd.DataFrame, sectors: pd.DataFrame, mat, fits: dict):
 
 def quench_experiment(folder, speeds, *, samples: int = 2, strength_disorder: float = 0.02,
                       seed: int = 3, material: str = "spaghetti", workers: int | None = None,
-                      scheduler=None, progress: bool = True) -> dict:
+                      scheduler=None, progress: bool = True, fracture_model: str = "dynamic") -> dict:
     """Quenches at speeds [m/s] with lambda(v) = lambda0 (v / v0)^(-1/4), seeded strength disorder:
-    smallest-fragment length and fragment number against v with power-law fits (Fig. 2d,e)."""
+    smallest-fragment length and fragment number against v with power-law fits (Fig. 2d,e).
+    lambda(v) is the model's input; N(v) and its exponent (paper: 1/4) are its prediction, and
+    the mean N at the slowest speed is reported against the paper's "fewer than three" at 1 mm/s."""
     folder = Path(folder)
     if len(set(map(float, speeds))) < 3:
         raise ParameterError(f"speeds must hold at least 3 different speeds for the power-law fits, got {len(set(speeds))}")
     points = ensemble_points(grid_points(protocol=["quench"], material=[material],
-                                         speed=list(map(float, speeds))), samples, seed,
+                                         speed=list(map(float, speeds)),
+                                         **model_axes(fracture_model)), samples, seed,
                              {"strength_disorder": ("fixed", float(strength_disorder))})
     table = run_sweep(TASK, points, folder / "sweep", workers=workers, scheduler=scheduler,
                       progress=progress)
@@ -179,9 +194,16 @@ def quench_experiment(folder, speeds, *, samples: int = 2, strength_disorder: fl
                                                                    number_fit.exponent, 3e-3)))
     files = [str(p) for p in save_figure(fig, folder / "quench_scaling")]
     files.append(str(io.write_table(lengths.merge(numbers, on="speed"), folder / "quench_by_speed.csv")))
-    summary = {"points": len(table), "errors": int(len(table) - len(ok)),
+    slowest = numbers.loc[numbers["speed"].idxmin()]
+    summary = {"fracture_model": fracture_model, "points": len(table), "errors": int(len(table) - len(ok)),
                "length_exponent": length_fit.exponent, "length_exponent_stderr": length_fit.exponent_stderr,
+               "length_exponent_is_input": True,
                "number_exponent": number_fit.exponent, "number_exponent_stderr": number_fit.exponent_stderr,
+               "number_exponent_paper": 0.25,
+               "slowest_speed_m_s": float(slowest["speed"]),
+               "mean_fragments_at_slowest": float(slowest["mean_fragments"]),
+               "mean_fragments_at_slowest_paper": "fewer than 3 at 1 mm/s",
+               "n_elements": sorted({int(n) for n in ok["n_elements"].dropna()}) if "n_elements" in ok else None,
                "files": files}
     summary["files"].append(str(_write_summary(folder, summary)))
     return summary
@@ -189,8 +211,9 @@ def quench_experiment(folder, speeds, *, samples: int = 2, strength_disorder: fl
 
 def cascade_figures(folder, *, twist_deg: float, material: str = "spaghetti",
                     min_fragment_length: float = 0.03, movie_frames: int | None = 60) -> dict:
-    """One predicted cascade (sigma_c of the material) at the twist [deg]: snapshots, history,
-    trajectory (HDF5), movie (MP4 and GIF)."""
+    """One predicted cascade (sigma_c of the material) at the twist [deg] with the converged
+    model: snapshots, history, trajectory (HDF5), movie (MP4 and GIF); the paper model's outcome
+    at its 50 elements beside it (paper_model)."""
     from .cascade import predict
     from .movie import write_movie
 
@@ -198,6 +221,8 @@ def cascade_figures(folder, *, twist_deg: float, material: str = "spaghetti",
     folder.mkdir(parents=True, exist_ok=True)
     result = predict(preset(material), math.radians(twist_deg),
                      min_fragment_length=min_fragment_length, stop_when_done=False, duration=1e-3)
+    paper = predict(preset(material), math.radians(twist_deg), min_fragment_length=min_fragment_length,
+                    duration=1e-3, fracture_model="paper", n_elements=50)
     stem = f"cascade_{twist_deg:g}deg"
     files = [str(p) for p in save_figure(plot_cascade_snapshots(result), folder / f"{stem}_snapshots")]
     files += [str(p) for p in save_figure(plot_cascade_history(result), folder / f"{stem}_history")]
@@ -205,7 +230,9 @@ def cascade_figures(folder, *, twist_deg: float, material: str = "spaghetti",
     for suffix in (".mp4", ".gif"):
         frames = None if movie_frames is None else min(movie_frames, len(result.times))
         files.append(str(write_movie(result, folder / f"{stem}{suffix}", frames=frames)))
-    return {"twist_deg": twist_deg, **result.summary(), "files": files}
+    paper_summary = {k: paper.summary()[k] for k in ("n_fragments", "C", "n_elements", "dt_s")}
+    paper_summary["crack_times_s"] = sorted(e.time for e in paper.events)
+    return {"twist_deg": twist_deg, **result.summary(), "paper_model": paper_summary, "files": files}
 
 
 def reproduce(out_dir, *, full: bool = False, workers: int | None = None, scheduler=None,
@@ -224,9 +251,18 @@ def reproduce(out_dir, *, full: bool = False, workers: int | None = None, schedu
         out / "critical_ellipse", np.radians(size["ellipse_twists_deg"]),
         samples=size["ellipse_samples"], **common)
     report["cascades"] = [cascade_figures(out / "cascades", twist_deg=tw,
-                                          movie_frames=size["movie_frames"]) for tw in (0.0, 360.0)]
+                                          movie_frames=size["movie_frames"]) for tw in CASCADE_TWISTS_DEG]
     report["quench"] = quench_experiment(out / "quench", size["quench_speeds"],
                                          samples=size["quench_samples"], **common)
+    # the paper's instantaneous model at its 50 elements, beside the converged one
+    paper = out / "paper_model"
+    report["paper_model"] = {
+        "phase_diagram": phase_diagram_experiment(
+            paper / "phase_diagram", np.radians(size["phase_twists_deg"]), size["phase_end_distances"],
+            samples=size["phase_samples"], strength_disorder=0.02 if full else 0.0,
+            fracture_model="paper", **common),
+        "quench": quench_experiment(paper / "quench", size["quench_speeds"],
+                                    samples=size["quench_samples"], fracture_model="paper", **common)}
     path = out / "report.json"
     with io.atomic_write(path, "w") as fh:
         json.dump(report, fh, indent=2, default=float)
