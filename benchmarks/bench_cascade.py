@@ -43,7 +43,7 @@ def main() -> None:
     import rodbreak as rb
     from rodbreak.cascade import run_cascade
     from rodbreak.resolution import resolve
-    from rodbreak.statics import equilibrium
+    from rodbreak.statics import equilibrium, loaded_equilibrium
 
     material = rb.spaghetti()
     auto = resolve(material, 0.036)
@@ -62,7 +62,7 @@ def main() -> None:
         result = cascade()
         report["fragments"][key] = result.n_fragments
         report["events_per_run"][key] = len(result.events)
-        fine = equilibrium(material, 0.18, np.radians(twist_deg), n_elements=auto.n_elements)
+        fine = loaded_equilibrium(material, 0.18, np.radians(twist_deg), n_elements=auto.n_elements)
 
         def cascade_auto():
             return run_cascade(fine.rod, fine.boundary, "replay", 0.036, duration=2e-3, dt=auto.dt,

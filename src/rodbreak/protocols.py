@@ -148,13 +148,16 @@ class Release:
     twist: float = 0.0
     position: float | None = None
     duration: float = 1e-3
-    dt: float = 1e-6
-    n_elements: int = 50
+    dt: float | None = None
+    n_elements: int | str = "auto"
     sample_interval: float = 1e-6
 
     def run(self) -> ReleaseResult:
-        """Equilibrium, the cut, then dynamics."""
-        eq = loaded_equilibrium(self.material, self.end_distance, self.twist, n_elements=self.n_elements)
+        """Equilibrium, the cut, then dynamics; n_elements "auto" and dt None take the cascade's
+        converged resolution for the material's lambda (3 cm if it has none)."""
+        lam = 0.03 if self.material.min_fragment_length is None else self.material.min_fragment_length
+        res = resolve(self.material, lam, self.n_elements, self.dt, warn=False)
+        eq = loaded_equilibrium(self.material, self.end_distance, self.twist, n_elements=res.n_elements)
         length = self.material.length
         position = length / 2 if self.position is None else float(self.position)
         if not 0.0 < position <= length:
@@ -168,8 +171,8 @@ class Release:
             vertex = int(np.clip(np.argmin(np.abs(s - position)), 1, eq.rod.n_links - 1))
             position, curvature = float(s[vertex]), float(eq.curvature[vertex])
             rod, boundary = eq.rod.split_at(vertex), eq.boundary
-        result = simulate(rod, boundary, duration=self.duration, dt=self.dt,
-                          sample_interval=self.sample_interval)
+        result = simulate(rod, boundary, duration=self.duration, dt=res.dt,
+                          sample_interval=max(self.sample_interval, res.dt))
         return ReleaseResult(result, position, curvature)
 
 
