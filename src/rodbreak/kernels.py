@@ -144,7 +144,11 @@ def stage_twist(theta, d1, tangent, stage_link, stage_axis, stage_angle, s):
 @njit(cache=True, fastmath=FAST)
 def add_joint_moment(i, mx, my, mz, tmom, tangent, length, kb, force, torque):
     """Add the forces and torques of a generalised moment at joint i: (mx, my, mz) [J] conjugate to
-    kb_i and tmom [J] conjugate to the joint's twist m_i, i.e. minus the gradient of m . kb_i + tmom m_i."""
+    kb_i and tmom [J] conjugate to the joint's twist m_i, i.e. minus the gradient of m . kb_i + tmom m_i.
+
+    internal_forces writes the same arithmetic inline for the elastic moments m = 2 EI kb / l,
+    tmom = 2 GJ m / l (a call per joint costs about 30 % of a step); both are tested against
+    finite differences."""
     la, lb = length[i - 1], length[i]
     ax, ay, az = tangent[i - 1, 0] * la, tangent[i - 1, 1] * la, tangent[i - 1, 2] * la
     bx, by, bz = tangent[i, 0] * lb, tangent[i, 1] * lb, tangent[i, 2] * lb
@@ -154,13 +158,16 @@ def add_joint_moment(i, mx, my, mz, tmom, tangent, length, kb, force, torque):
     mk = mx * kx + my * ky + mz * kz
     bmx, bmy, bmz = cross3(bx, by, bz, mx, my, mz)
     max_, may, maz = cross3(mx, my, mz, ax, ay, az)
-    ra, rb = lb / la, la / lb
-    gax = (2.0 * bmx - mk * (ra * ax + bx)) / den
-    gay = (2.0 * bmy - mk * (ra * ay + by)) / den
-    gaz = (2.0 * bmz - mk * (ra * az + bz)) / den
-    gbx = (2.0 * max_ - mk * (rb * bx + ax)) / den
-    gby = (2.0 * may - mk * (rb * by + ay)) / den
-    gbz = (2.0 * maz - mk * (rb * bz + az)) / den
+    inv = 1.0 / den
+    two = 2.0 * inv
+    mka, mkb = mk * inv * lb / la, mk * inv * la / lb
+    mkd = mk * inv
+    gax = two * bmx - mka * ax - mkd * bx
+    gay = two * bmy - mka * ay - mkd * by
+    gaz = two * bmz - mka * az - mkd * bz
+    gbx = two * max_ - mkb * bx - mkd * ax
+    gby = two * may - mkb * by - mkd * ay
+    gbz = two * maz - mkb * bz - mkd * az
     # twist: m = theta_i - theta_{i-1} + ref_twist_i, dm/de_{i-1} = kb / (2|a|), dm/de_i = kb / (2|b|)
     torque[i] -= tmom
     torque[i - 1] += tmom
@@ -211,16 +218,50 @@ def internal_forces(x, theta, link_on, tangent, length, kb, ref_twist, d1, rest_
     for i in range(1, n_links):
         if not (link_on[i - 1] and link_on[i]):
             continue
+        la, lb = length[i - 1], length[i]
+        ax, ay, az = tangent[i - 1, 0] * la, tangent[i - 1, 1] * la, tangent[i - 1, 2] * la
+        bx, by, bz = tangent[i, 0] * lb, tangent[i, 1] * lb, tangent[i, 2] * lb
         kx, ky, kz = kb[i, 0], kb[i, 1], kb[i, 2]
+        k2 = kx * kx + ky * ky + kz * kz
         vor = rest_length[i - 1] + rest_length[i]
+        den = la * lb + ax * bx + ay * by + az * bz
+        # bending: gradients of EI |kb|^2 / vor with respect to the edges a = e_{i-1}, b = e_i
         cb = ei / vor
-        e_bend += cb * (kx * kx + ky * ky + kz * kz)
+        e_bend += cb * k2
+        g = 2.0 * cb / den
+        bkx, bky, bkz = cross3(bx, by, bz, kx, ky, kz)
+        kax, kay, kaz = cross3(kx, ky, kz, ax, ay, az)
+        ra, rb = lb / la, la / lb
+        gax = g * (2.0 * bkx - k2 * (ra * ax + bx))
+        gay = g * (2.0 * bky - k2 * (ra * ay + by))
+        gaz = g * (2.0 * bkz - k2 * (ra * az + bz))
+        gbx = g * (2.0 * kax - k2 * (rb * bx + ax))
+        gby = g * (2.0 * kay - k2 * (rb * by + ay))
+        gbz = g * (2.0 * kaz - k2 * (rb * bz + az))
+        # twist: m = theta_i - theta_{i-1} + ref_twist_i, dm/de_{i-1} = kb / (2|a|), dm/de_i = kb / (2|b|)
         m = theta[i] - theta[i - 1] + ref_twist[i]
         ct = gj / vor
         e_twist += ct * m * m
-        # bending energy cb |kb|^2 has the generalised moment 2 cb kb, twist ct m^2 has 2 ct m
-        add_joint_moment(i, 2.0 * cb * kx, 2.0 * cb * ky, 2.0 * cb * kz, 2.0 * ct * m, tangent,
-                         length, kb, force, torque)
+        dedm = 2.0 * ct * m
+        torque[i] -= dedm
+        torque[i - 1] += dedm
+        wa = dedm / (2.0 * la)
+        wb = dedm / (2.0 * lb)
+        gax += wa * kx
+        gay += wa * ky
+        gaz += wa * kz
+        gbx += wb * kx
+        gby += wb * ky
+        gbz += wb * kz
+        force[i - 1, 0] += gax
+        force[i - 1, 1] += gay
+        force[i - 1, 2] += gaz
+        force[i, 0] += gbx - gax
+        force[i, 1] += gby - gay
+        force[i, 2] += gbz - gaz
+        force[i + 1, 0] -= gbx
+        force[i + 1, 1] -= gby
+        force[i + 1, 2] -= gbz
     for s in range(stage_link.shape[0]):
         j = stage_link[s]
         psi = stage_twist(theta, d1, tangent, stage_link, stage_axis, stage_angle, s)
