@@ -299,3 +299,159 @@ def test_loaded_equilibrium_follows_the_loading_history():
     assert snapped.kappa_max > on_branch.kappa_max
     flat = loaded_equilibrium(mat, 0.2, 0.0)
     np.testing.assert_allclose(flat.kappa_max, equilibrium(mat, 0.2, 0.0).kappa_max, rtol=1e-12)
+
+
+# --- fine meshes: convergence at the float64 floor -----------------------------------------
+
+def extensible_elastica_kappa(eq):
+    """kappa_max [1/m] of the closed-form elastica corrected to first order for the real EA.
+
+    The discrete rod is extensible: under the end load its centre line is shorter by the axial
+    strain (about -P / EA ~ -2e-5 here). With a uniform strain e (taken as the mean, sum |e_j| / L
+    - 1) the extensible elastica at end distance D is the inextensible one of length
+    L' = (1 + e) L in the deformed arc length s, and the discrete curvature 2 |kb| / l_i is per
+    rest length S, ds / dS = 1 + e: kappa = (1 + e) kappa_elastica(D, L')."""
+    strain = eq.rod.edge_lengths.sum() / L - 1.0
+    return (1.0 + strain) * solve_end_distance(eq.end_distance, (1.0 + strain) * L).kappa_max
+
+
+@pytest.mark.parametrize("n", [400, 2000])
+@pytest.mark.parametrize("d", [0.18, 0.12])
+def test_fine_mesh_matches_the_extensible_elastica(n, d):
+    # at N >= 1500 the bending forces' rounding floor (~ 2 eps N^3 in units of EI / L^2, 4e-6 at
+    # N = 2000) lies above the old stretch-only floor, and Newton used to bounce there for
+    # max_iter iterations; now it stops once the Newton correction is below STEP_TOL
+    eq = statics.equilibrium(MAT, d, 0.0, n_elements=n)
+    assert eq.stable and eq.converged and eq.iterations <= 6
+    assert eq.residual <= eq.tolerance
+    assert eq.tolerance <= max(statics.ROUNDOFF_MARGIN * statics.roundoff_residual(MAT, n),
+                               20 * np.finfo(float).eps * n ** 3)
+    corrected = extensible_elastica_kappa(eq)
+    assert eq.kappa_max == pytest.approx(corrected, rel=1e-3)      # the brief's 0.1 %
+    assert eq.kappa_max == pytest.approx(corrected, rel=2e-5)      # in fact: 3e-6 / 7e-6 at N = 2000
+    # the correction is real: the inextensible elastica is off by about the axial strain
+    inextensible = solve_end_distance(d, L).kappa_max
+    assert abs(eq.kappa_max / inextensible - 1) > abs(eq.kappa_max / corrected - 1)
+
+
+def test_fine_mesh_residual_sits_at_the_rounding_floor():
+    eq = statics.equilibrium(MAT, 0.18, 0.0, n_elements=2000)
+    # unreachable under the old bound (stretch floor only) ...
+    assert eq.residual > statics.ROUNDOFF_MARGIN * statics.roundoff_residual(MAT, 2000)
+    # ... but at the float64 floor of the force sum, and the kernel forces are that small
+    force, torque = free_residual(eq)
+    assert force <= eq.tolerance * EI / L ** 2 and torque <= eq.tolerance * EI / L
+    # one more Newton solve from the result moves nothing beyond the rounding
+    again = statics.equilibrium(MAT, 0.18, 0.0, initial=eq)
+    assert again.iterations <= 2
+    assert np.max(np.abs(again.positions - eq.positions)) < 1e-12 * L
+
+
+@pytest.mark.parametrize("n", [1000, 2000])
+@pytest.mark.parametrize("deg", [180, 300])
+def test_fine_mesh_twisted_equilibria_converge(n, deg):
+    eq = statics.equilibrium(MAT, 0.18, math.radians(deg), n_elements=n)
+    assert eq.stable and eq.residual <= eq.tolerance and eq.iterations <= 12
+    coarse = statics.equilibrium(MAT, 0.18, math.radians(deg), n_elements=400)
+    assert eq.kappa_max == pytest.approx(coarse.kappa_max, rel=2e-3)
+    assert eq.out_of_plane == pytest.approx(coarse.out_of_plane, rel=2e-2)
+
+
+@pytest.mark.parametrize("n", [50, 2000])
+def test_continuation_steps_take_few_iterations(n):
+    # the predictor is linear in sqrt(1 - D / L) (about linear in the buckling amplitude); the
+    # old one (the shape scaled in x, then linear in D) needed 15 (N = 400), 176 (N = 1000)
+    # and more than 300 (N = 2000) iterations for the second step
+    path = statics.loading_path(MAT, math.radians(300), end_distances=16, d_min=0.12, n_elements=n)
+    assert np.all(path.iterations[1:] <= 8), path.iterations
+    assert path.iterations[0] <= 10
+    assert all(eq.stable and not eq.snapped and eq.residual <= eq.tolerance for eq in path.equilibria)
+    el = solve_end_distance(0.12, L)
+    assert path.kappa_max[-1] > el.kappa_max   # twist adds curvature (about 11 % here)
+
+
+def test_fine_mesh_loaded_equilibrium_and_fracture():
+    tw = math.radians(180)
+    eq = statics.loaded_equilibrium(MAT, 0.15, tw, n_elements=1000)
+    assert eq.stable and not eq.snapped and eq.residual <= eq.tolerance
+    d, fr = statics.fracture_end_distance(MAT, twist=tw, n_elements=1000)
+    assert fr.peak_stress == pytest.approx(MAT.critical_stress, rel=1e-9)
+    d50, _ = statics.fracture_end_distance(MAT, twist=tw)
+    assert d == pytest.approx(d50, rel=2e-3)
+
+
+# --- loss of stability on the loading path: the snap ---------------------------------------
+
+def reduced_hessian_is_positive_definite(eq):
+    """Smallest eigenvalue of the symmetric part of the Hessian over the free DOFs, positions in
+    L and energies in EI / L, from hessian.hessian (independent of the solver's own check)."""
+    from rodbreak.hessian import band_to_dense, hessian
+
+    h = band_to_dense(hessian(eq.rod, eq.boundary))
+    free = np.setdiff1d(np.arange(h.shape[0]), statics.fixed_dofs(eq.rod.n_vertices))
+    scale = np.where(np.arange(h.shape[0]) % 4 == 3, 1.0, L)
+    h = (h * np.outer(scale, scale) / (EI / L))[np.ix_(free, free)]
+    return np.linalg.eigvalsh(0.5 * (h + h.T))[0]
+
+
+@pytest.mark.parametrize("d", [0.16, 0.164, 0.168])
+def test_loaded_equilibrium_follows_the_snap_past_a_loss_of_stability(d):
+    # at 355 deg the near-planar branch loses stability at D = 16.9 cm (N = 50): the softest
+    # eigenvalue of the Hessian goes through zero; past it Newton either fails or lands on the
+    # unstable continuation, and the old solver raised StaticsError here
+    tw = math.radians(355)
+    eq = statics.loaded_equilibrium(MAT, d, tw, n_elements=50)
+    assert eq.snapped and eq.stable and eq.converged
+    assert eq.residual <= eq.tolerance <= statics.ROUNDOFF_MARGIN * statics.roundoff_residual(MAT, 50)
+    force, torque = free_residual(eq)
+    assert force < 1e-7 * EI / L ** 2 and torque < 1e-7 * EI / L
+    assert reduced_hessian_is_positive_definite(eq) > 1e-4
+    # the rod snapped out of the plane, to a more curved shape than the last stable one
+    before = statics.loaded_equilibrium(MAT, 0.17, tw, n_elements=50)
+    assert before.stable and not before.snapped and before.out_of_plane < 0.01
+    assert eq.out_of_plane > 0.05 and eq.kappa_max > before.kappa_max
+    # and it is at rest: dynamics started from it does not move
+    run = rb.simulate(eq.rod, eq.boundary, n_steps=300, dt=1e-6)
+    assert np.max(run.energy("kinetic")) < 1e-18 * run.energy("elastic")[0]
+
+
+def test_loading_path_continues_on_the_new_branch():
+    # the snapped branch itself loses stability near D = 16.1 cm (N = 50) and the rod snaps again;
+    # between the snaps the path follows the branch by continuation
+    tw = math.radians(355)
+    path = statics.loading_path(MAT, tw, end_distances=np.array([0.18, 0.172, 0.165, 0.16, 0.155]))
+    assert [eq.snapped for eq in path.equilibria] == [False, False, True, True, False]
+    assert all(eq.stable and eq.residual <= eq.tolerance for eq in path.equilibria)
+    assert np.all(path.iterations <= statics.CONTINUATION_MAX_ITER)
+    z = [eq.out_of_plane for eq in path.equilibria]
+    assert max(z[:2]) < 0.01 and min(z[2:]) > 0.05
+    assert np.all(np.diff(path.kappa_max) > 0)
+    # a finer path: continuation to 16.2 cm on the first snapped branch, its snap at 15.8 cm
+    finer = statics.loading_path(MAT, tw, end_distances=np.array([0.18, 0.172, 0.165, 0.162, 0.158, 0.155]))
+    assert [eq.snapped for eq in finer.equilibria] == [False, False, True, False, True, False]
+    # the loading history, not the grid, decides: both paths end in the same state
+    assert finer.energy[-1] == pytest.approx(path.energy[-1], rel=1e-9)
+    assert finer.kappa_max[-1] == pytest.approx(path.kappa_max[-1], rel=1e-6)
+    alone = statics.loaded_equilibrium(MAT, 0.16, tw, n_elements=50)
+    assert path.equilibria[3].energy == pytest.approx(alone.energy, rel=1e-9)
+
+
+def test_implicit_snap_of_fine_meshes_finds_the_same_state(monkeypatch):
+    # meshes above SNAP_EXPLICIT_ELEMENTS integrate the snap implicitly (the explicit step ~ h^2
+    # would take hours at N = 2000); at N = 50 both land on the same equilibrium
+    tw = math.radians(355)
+    explicit = statics.loaded_equilibrium(MAT, 0.16, tw, n_elements=50)
+    monkeypatch.setattr(statics, "SNAP_EXPLICIT_ELEMENTS", 0)
+    implicit = statics.loaded_equilibrium(MAT, 0.16, tw, n_elements=50)
+    assert implicit.snapped and implicit.stable
+    assert implicit.kappa_max == pytest.approx(explicit.kappa_max, rel=1e-6)
+    assert implicit.energy == pytest.approx(explicit.energy, rel=1e-9)
+    assert np.max(np.abs(implicit.positions - explicit.positions)) < 1e-6 * L
+
+
+def test_direct_equilibrium_follows_the_snap_from_a_saddle():
+    # from the elastica start Newton lands on the unstable branch; stepping off it along the
+    # softest mode used to end in a stalled search (StaticsError), now the snap is followed
+    eq = statics.equilibrium(MAT, 0.1677, math.radians(355))
+    assert eq.stable and eq.snapped and eq.residual <= eq.tolerance
+    assert reduced_hessian_is_positive_definite(eq) > 0.0

@@ -18,6 +18,29 @@ given shape scaled in x to D (a straight one is replaced by the elastica bulge, 
 that leaves the straight state). Twisted shapes leave the plane; nothing assumes planarity.
 
 Residuals are reported dimensionless: max(|force| L^2 / EI, |torque| L / EI) over the free DOFs.
+
+Convergence at the float64 floor. The vertices are absolute coordinates, known to eps |x| ~ eps L
+only, and the forces difference them over an edge h = L / N: through the stiff stretch term (the
+real EA) that is a force noise of eps N EA L^2 / EI (roundoff_residual, 5e-9 for spaghetti at 50
+elements, 2e-7 at 2000), through the fourth-difference bending stencil one of about eps N^3,
+which overtakes it at N ~ 700 (4e-6 at 2000: the old solver, which only knew the first, bounced
+at that floor for max_iter iterations). A solve therefore converges where the residual is below
+tol (raised to ROUNDOFF_MARGIN roundoff_residual), or, failing that, where it is below the floor
+of the force sum at the state itself, sum_c |H_rc| eps |q_c| (_roundoff_floor: the force change
+when every DOF moves by its rounding) and the Newton correction there is at most STEP_TOL (1e-10
+L, 1e-10 rad): the residual left is then the rounding of the coordinates, not a lack of
+convergence. For spaghetti at D = 12 to 18 cm and Tw = 0 to 300 deg this takes 2 to 9 Newton
+iterations from the elastica start at 400 to 2000 elements (3 to 17 at 50) and 2 to 5 per step
+from a loading path's predictor at 50 to 2000 elements (loading_path); about 5 ms per iteration
+at 2000 elements.
+
+Loss of stability. Along a loading path a twisted rod can lose its branch (the softest eigenvalue
+of the Hessian goes through zero; spaghetti at 355 deg and 50 elements near D = 16.9 cm). The
+path then follows the rod as a slow experiment would: from the unstable continuation of the
+branch (or where Newton got to), kicked along the unstable mode, damped dynamics until the
+kinetic energy has decayed, then Newton (_snap; dynamics.simulate up to SNAP_EXPLICIT_ELEMENTS
+elements, the same equations integrated implicitly beyond, where the explicit step ~ h^2 would
+make a snap take hours). The path goes on along the branch it snapped to.
 """
 
 from __future__ import annotations
@@ -28,10 +51,13 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.linalg import LinAlgError, cholesky_banded, eig_banded
 from scipy.linalg.lapack import dgbtrf, dgbtrs
+from scipy import sparse
 from scipy.optimize import brentq
+from scipy.sparse.linalg import eigsh
 
 from . import fracture, kernels
 from .boundary import Hinged, assemble
+from .dynamics import SimulationError, simulate, stable_time_step
 from .elastica import solve_end_distance
 from .hessian import BANDWIDTH, assemble_hessian, deinterleave, eliminate_dofs, interleave, n_dofs
 from .material import Material, ParameterError
@@ -45,9 +71,24 @@ MAX_SHIFTS = 40              # Levenberg-Marquardt shift increases per Newton it
 MIN_SHIFT = 1e-6             # first non-zero shift, relative to diag|H|
 WATCHDOG = 3                 # full Newton steps allowed before the energy must have dropped
 ROUNDOFF_MARGIN = 4.0        # tol is raised to this times the float64 residual floor
+STEP_TOL = 1e-10             # Newton correction (positions / L, angles [rad]) of a roundoff-limited solve
+CONTINUATION_MAX_ITER = 50   # Newton iterations from a path's predictor before its branch counts as lost
+SNAP_KICK = 0.02             # the perturbation that starts a snap, as an amplitude along the unstable mode / L
+SNAP_DT = 0.8                # time step of the snap dynamics / dynamics.stable_time_step
+SNAP_CHUNK = 500             # Verlet steps between the velocity updates of the artificial damping
+SNAP_DAMPING = 1.0           # its rate after the kinetic-energy peak / lowest bending frequency
+SNAP_KINETIC = 1e-2          # Newton polishes once the kinetic energy is below this fraction of its peak
+SNAP_POLISH_EVERY = 4        # ... every this many chunks
+SNAP_POLISH_ITER = 30        # Newton iterations a polish may take
+SNAP_PERIODS = 40            # longest snap, in periods of the lowest bending mode
+SNAP_EXPLICIT_ELEMENTS = 100 # snaps on meshes up to this size run dynamics.simulate, finer ones implicitly
+SNAP_IMPLICIT_DT = 0.05      # largest implicit time step, times 1 / omega_1
+SNAP_IMPLICIT_ENERGY = 1e-2  # rise of kinetic plus elastic energy an implicit step may make / kinetic energy
+SNAP_IMPLICIT_STEPS = 20000  # most implicit steps (tried ones included) of one snap
 MAX_ESCAPES = 3              # restarts from an unstable equilibrium along its softest mode
 ESCAPE_POSITION = 0.02       # size of such a restart step / L
 ESCAPE_TWIST = 0.5           # or in twist angle [rad]
+DIRECT_EIGEN_DOFS = 500      # softest modes of larger Hessians by shift-invert Lanczos (_softest_mode)
 ARMIJO = 1e-4                # sufficient-decrease factor of the energy tests
 MAX_STEP_POSITION = 0.05     # largest vertex move per iteration / L
 MAX_STEP_TWIST = 1.0         # largest twist-angle change per iteration [rad]
@@ -274,17 +315,20 @@ def _sufficient_decrease(problem: _Problem, start: _Point, slope: float) -> floa
     return start.energy + ARMIJO * slope + 1e-12 * (abs(start.energy) + problem.energy_scale)
 
 
-def _watchdog(problem: _Problem, start: _Point, budget: int) -> tuple[_Point | None, int]:
+def _watchdog(problem: _Problem, start: _Point, budget: int,
+              band: np.ndarray | None = None) -> tuple[_Point | None, int]:
     """Up to WATCHDOG full Newton steps; the first point with sufficient energy decrease, or None; and the Hessians used.
 
     Full steps are allowed to raise the energy on the way (a long linearised step stretches the
     stiff edges, which the next step restores), as long as they come back below the start.
+    band: the Hessian at start if already evaluated (it counts among the Hessians used).
     """
     point = start
     target = None
     for used in range(1, min(WATCHDOG, budget) + 1):
-        step = _newton_step(problem.hessian(point.state), point.gradient, 0.0,
-                            problem.material.length)
+        if used > 1 or band is None:
+            band = problem.hessian(point.state)
+        step = _newton_step(band, point.gradient, 0.0, problem.material.length)
         if step is None:
             return None, used
         if target is None:
@@ -318,10 +362,13 @@ def _is_positive_definite(upper: np.ndarray) -> bool:
     return True
 
 
-def _damped_step(problem: _Problem, start: _Point, shift: float) -> tuple[_Point, float]:
+def _damped_step(problem: _Problem, start: _Point, shift: float,
+                 band: np.ndarray | None = None) -> tuple[_Point, float]:
     """A monotone Levenberg-Marquardt step: the shift (relative to diag|H|) raised tenfold until the
-    step is a descent direction that passes the Armijo energy test; (point, shift used)."""
-    band = problem.hessian(start.state)
+    step is a descent direction that passes the Armijo energy test; (point, shift used).
+    band: the Hessian at start if already evaluated."""
+    if band is None:
+        band = problem.hessian(start.state)
     shift = max(shift, MIN_SHIFT)
     for _ in range(MAX_SHIFTS):
         step = _newton_step(band, start.gradient, shift, problem.material.length)
@@ -338,12 +385,42 @@ def _damped_step(problem: _Problem, start: _Point, shift: float) -> tuple[_Point
         f"energy-decreasing step even with a shift of {shift:.3g}); start from a nearer shape")
 
 
-def _newton(problem: _Problem, state: _State, tol: float, max_iter: int) -> tuple[_Point, int, float]:
-    """Safeguarded Newton iteration to a zero of the gradient; (point, Hessian evaluations, residual).
+def _roundoff_floor(problem: _Problem, band: np.ndarray, state: _State) -> float:
+    """The dimensionless residual float64 can guarantee at this state: max over the free DOFs of
+    sum_c |H_rc| eps |q_c| / scale_r, the force change when every DOF q_c moves by its rounding
+    error eps |q_c| (the edges are differences of absolute coordinates, so a vertex is only known
+    to about eps L; through the stretch term this is eps EA L / h, through the fourth-difference
+    bending stencil eps EI L / h^3, i.e. eps N EA L^2 / EI and eps N^3 in units of EI / L^2)."""
+    n = band.shape[1]
+    dofs = np.empty(n)
+    interleave(state.x, state.theta, dofs)
+    rounding = np.finfo(float).eps * np.abs(dofs)
+    floor = np.zeros(n)
+    for k in range(-BANDWIDTH, BANDWIDTH + 1):
+        lo, hi = max(0, -k), min(n, n - k)          # H[c + k, c] = band[BANDWIDTH + k, c]
+        floor[lo + k:hi + k] += np.abs(band[BANDWIDTH + k, lo:hi]) * rounding[lo:hi]
+    floor[problem.fixed] = 0.0
+    return float(np.max(floor / problem.dof_scale))
+
+
+def _step_size(problem: _Problem, step: np.ndarray | None) -> float:
+    """Largest entry of a DOF step (4M-1,) in natural units (positions / L, angles in rad); inf for None."""
+    return math.inf if step is None else float(np.max(np.abs(step) / problem.dof_length))
+
+
+def _newton(problem: _Problem, state: _State, tol: float, max_iter: int) -> tuple[_Point, int, float, float]:
+    """Safeguarded Newton iteration to a zero of the gradient; (point, Hessian evaluations, residual,
+    the residual bound it was accepted under).
 
     With no shift, full Newton steps under a watchdog (_watchdog); where they fail, monotone
     Levenberg-Marquardt steps (H + shift diag|H|) p = -g with an Armijo energy test, the shift
     raised tenfold on failure and lowered tenfold on success, back to plain Newton.
+
+    Converged: residual <= tol, or, where tol lies below what float64 allows (fine meshes), the
+    residual is within the roundoff floor of the force sum (_roundoff_floor) and the Newton
+    correction there is at most STEP_TOL (positions / L, angles in rad): then the remaining
+    residual is the force of the rounding of the coordinates; that last correction is applied.
+    A StaticsError carries the last (lowest-energy) point reached as its attribute `point`.
     """
     point = _Point.at(problem, state)
     residual = problem.residual(point.gradient)
@@ -351,13 +428,26 @@ def _newton(problem: _Problem, state: _State, tol: float, max_iter: int) -> tupl
         raise StaticsError("the initial shape has non-finite forces: give a different initial shape")
     shift = 0.0
     iterations = 0
+    length = problem.material.length
     while residual > tol:
         if iterations >= max_iter:
-            raise StaticsError(
+            error = StaticsError(
                 f"equilibrium not converged after max_iter = {max_iter} Newton iterations: residual "
                 f"{residual:.3g} > tol = {tol:.3g}; raise max_iter, loosen tol or start from a nearer shape")
+            error.point = point
+            raise error
+        band = problem.hessian(point.state)
+        floor = _roundoff_floor(problem, band, point.state)
+        if residual <= floor:
+            step = _newton_step(band, point.gradient, 0.0, length)
+            if _step_size(problem, step) <= STEP_TOL:
+                iterations += 1
+                polished = _move(problem, point, step)
+                if problem.residual(polished.gradient) <= floor:
+                    point = polished
+                return point, iterations, problem.residual(point.gradient), floor
         if shift == 0.0:
-            found, used = _watchdog(problem, point, max_iter - iterations)
+            found, used = _watchdog(problem, point, max_iter - iterations, band)
             iterations += used
             if found is not None:
                 point = found
@@ -366,11 +456,16 @@ def _newton(problem: _Problem, state: _State, tol: float, max_iter: int) -> tupl
             shift = MIN_SHIFT
             if iterations >= max_iter:
                 continue
-        point, shift = _damped_step(problem, point, shift)
+        # (a failed watchdog leaves the point where it was: band is still its Hessian)
+        try:
+            point, shift = _damped_step(problem, point, shift, band)
+        except StaticsError as error:
+            error.point = point
+            raise
         iterations += 1
         residual = problem.residual(point.gradient)
         shift = 0.0 if shift <= MIN_SHIFT else 0.1 * shift
-    return point, iterations, residual
+    return point, iterations, residual, tol
 
 
 def _symmetric_band(problem: _Problem, point: _Point) -> np.ndarray:
@@ -385,10 +480,37 @@ def _symmetric_band(problem: _Problem, point: _Point) -> np.ndarray:
     return upper
 
 
+def _softest_mode(upper: np.ndarray) -> np.ndarray:
+    """Unit eigenvector (N,) of the lowest eigenvalue of a symmetric band (upper layout).
+
+    Small bands: LAPACK's banded eigensolver. Beyond DIRECT_EIGEN_DOFS it costs O(N^2) (seconds
+    on fine meshes), so there: shift-invert Lanczos (ARPACK, sparse LU) for the few eigenvalues
+    nearest a shift sigma (first just below 0, where the soft modes are); the lowest of them is
+    the lowest of all once the band minus (that value - tiny) is positive definite, else sigma is
+    moved below it and the search repeated."""
+    n = upper.shape[1]
+    if n <= DIRECT_EIGEN_DOFS:
+        _, vectors = eig_banded(upper, lower=False, select="i", select_range=(0, 0), check_finite=False)
+        return vectors[:, 0]
+    offsets = list(range(BANDWIDTH + 1))
+    diagonals = [upper[BANDWIDTH - k, k:] for k in offsets]
+    matrix = sparse.diags(diagonals + diagonals[1:], offsets + [-k for k in offsets[1:]], format="csc")
+    sigma = -1e-6
+    for _ in range(20):
+        values, vectors = eigsh(matrix, k=6, sigma=sigma, which="LM", ncv=40, v0=np.ones(n))
+        lowest = int(np.argmin(values))
+        value = float(values[lowest])
+        shifted = upper.copy()
+        shifted[BANDWIDTH] -= value - 1e-9 * max(1e-3, abs(value))
+        if _is_positive_definite(shifted):
+            return vectors[:, lowest]
+        sigma = 2.0 * min(sigma, value) - 1e-3
+    raise StaticsError("the softest mode of the Hessian could not be found")
+
+
 def _escape_step(problem: _Problem, point: _Point, upper: np.ndarray) -> np.ndarray:
     """A DOF step (4M-1,) along the softest mode, sized to ESCAPE_POSITION L (or ESCAPE_TWIST rad), signed downhill."""
-    _, vectors = eig_banded(upper, lower=False, select="i", select_range=(0, 0), check_finite=False)
-    mode = vectors[:, 0] * problem.dof_length
+    mode = _softest_mode(upper) * problem.dof_length
     mode[problem.fixed] = 0.0
     positions = np.max(np.abs(np.delete(mode, np.s_[3::4])))
     angles = np.max(np.abs(mode[3::4]))
@@ -399,25 +521,32 @@ def _escape_step(problem: _Problem, point: _Point, upper: np.ndarray) -> np.ndar
     return step if down[0].energy <= down[1].energy else -step
 
 
-def _stable_equilibrium(problem: _Problem, state: _State, tol: float, max_iter: int) -> tuple[_Point, int, float, bool]:
+def _stable_equilibrium(problem: _Problem, state: _State, tol: float, max_iter: int,
+                        escapes: int = MAX_ESCAPES) -> tuple[_Point, int, float, bool, float]:
     """Newton to an equilibrium; if it is unstable (a saddle such as the straight compressed rod),
-    step off along the softest mode and solve again, up to MAX_ESCAPES times.
-    (point, iterations, residual, stable)."""
+    step off along the softest mode and solve again, up to `escapes` times.
+    (point, iterations, residual, stable, residual bound accepted under). A StaticsError after
+    a restart carries the unstable equilibrium stepped off as its attribute `saddle`."""
     iterations = 0
-    for escape in range(MAX_ESCAPES + 1):
+    saddle = None
+    for escape in range(escapes + 1):
         try:
-            point, used, residual = _newton(problem, state, tol, max_iter - iterations)
+            point, used, residual, bound = _newton(problem, state, tol, max_iter - iterations)
         except StaticsError as error:
             if escape == 0:
                 raise
-            raise StaticsError(
+            wrapped = StaticsError(
                 f"{error} (after stepping off an unstable equilibrium: past a loss of stability the "
-                "stable state may be far away, e.g. the rod snaps)") from None
+                "stable state may be far away, e.g. the rod snaps)")
+            wrapped.point = getattr(error, "point", None)
+            wrapped.saddle = saddle
+            raise wrapped from None
         iterations += used
         upper = _symmetric_band(problem, point)
         stable = _is_positive_definite(upper)
-        if stable or escape == MAX_ESCAPES:
-            return point, iterations, residual, stable
+        if stable or escape == escapes:
+            return point, iterations, residual, stable, bound
+        saddle = point
         dx = np.empty_like(point.state.x)
         dtheta = np.empty_like(point.state.theta)
         deinterleave(_escape_step(problem, point, upper), dx, dtheta)
@@ -509,7 +638,10 @@ class Equilibrium:
     moment of the stages (GJ times the end twist density); iterations, residual (dimensionless,
     see module docstring), stable (the symmetric part of the constrained Hessian is positive
     definite; the solver steps off saddles, so False only where no stable state was found),
-    converged (always True: unconverged solves raise StaticsError).
+    converged (always True: unconverged solves raise StaticsError), tolerance (the residual bound
+    the solve was accepted under: tol raised to the float64 floor, see _newton; residual <= it),
+    snapped (True where a loading path lost its branch and the state came from following the
+    snap with damped dynamics, see loading_path).
     """
 
     rod: Rod
@@ -532,6 +664,8 @@ class Equilibrium:
     residual: float
     stable: bool = True
     converged: bool = True
+    tolerance: float = math.nan
+    snapped: bool = False
 
     def stress_profile(self, criterion: str = "paper") -> np.ndarray:
         """Effective stress per vertex (M,) [Pa] under another criterion."""
@@ -546,7 +680,7 @@ class Equilibrium:
 
 def _result(rod: Rod, problem: _Problem, boundary: tuple, end_distance: float, twist: float,
             criterion: str, iterations: int, residual: float, energy: float,
-            force: np.ndarray, stable: bool) -> Equilibrium:
+            force: np.ndarray, stable: bool, tolerance: float = math.nan) -> Equilibrium:
     """Collect the measures of a converged rod into an Equilibrium."""
     curvature, density = problem.measures(rod)
     stress = fracture.stress_profile(curvature, density, rod.material, criterion)
@@ -558,7 +692,7 @@ def _result(rod: Rod, problem: _Problem, boundary: tuple, end_distance: float, t
         kappa_max=float(np.max(curvature)), energy=energy,
         end_force=float(0.5 * (force[-1, 0] - force[0, 0])),
         end_torque=float(rod.material.twist_stiffness * 0.5 * (density[0] + density[-1])),
-        iterations=iterations, residual=residual, stable=stable)
+        iterations=iterations, residual=residual, stable=stable, tolerance=tolerance)
 
 
 # --- public API ---------------------------------------------------------------------------
@@ -571,8 +705,12 @@ def equilibrium(material: Material, end_distance: float, twist: float = 0.0,
     n_elements defaults to 50 (or the initial's); initial (Rod or Equilibrium) is scaled in x to D,
     otherwise the closed-form elastica with uniform twist is the start; tol is the dimensionless
     residual (module docstring), raised to ROUNDOFF_MARGIN times roundoff_residual (the float64
-    floor of the stiff stretch forces) where smaller. Raises StaticsError if Newton does not
-    converge in max_iter iterations (Hessian evaluations).
+    floor of the stiff stretch forces) where smaller; on fine meshes, where the bending forces'
+    rounding floor is above even that, a solve also converges at that floor once the Newton
+    correction is below STEP_TOL (see _newton; Equilibrium.tolerance says which bound held).
+    Where Newton converges to an unstable equilibrium and cannot find a stable one from it, the
+    snap from it is followed with damped dynamics (_snap; the result has snapped=True). Raises
+    StaticsError if Newton does not converge in max_iter iterations (Hessian evaluations).
     """
     length = material.length
     end_distance = check_end_distance(end_distance, length)
@@ -591,20 +729,53 @@ def equilibrium(material: Material, end_distance: float, twist: float = 0.0,
         if n_elements is not None and check_elements(n_elements) != rod.n_links:
             raise ParameterError(f"n_elements must match the initial shape's {rod.n_links} elements, "
                                  f"got {n_elements!r}")
+    try:
+        return _solve(rod, end_distance, twist, tol, int(max_iter), criterion)
+    except StaticsError as error:
+        saddle = getattr(error, "saddle_rod", None)
+        if saddle is None:
+            raise
+        try:   # Newton lost its way from the saddle: follow the snap as loading_path does
+            return _snap(material, twist, end_distance, saddle,
+                         dict(tol=tol, max_iter=int(max_iter), criterion=criterion))
+        except StaticsError:
+            raise error from None
+
+
+def _solve(rod: Rod, end_distance: float, twist: float, tol: float, max_iter: int, criterion: str,
+           escapes: int = MAX_ESCAPES) -> Equilibrium:
+    """Newton from the rod's shape (ends already at 0 and D) to the Equilibrium (the rod is changed
+    in place); escapes: restarts allowed from unstable equilibria. On StaticsError the rod holds
+    the last state Newton reached, and error.saddle_rod (or None) the unstable equilibrium last
+    stepped off."""
     boundary = boundary_conditions(twist)
     problem = _Problem.build(rod, boundary)
     tol = max(tol, ROUNDOFF_MARGIN * problem.roundoff)
-    point, iterations, residual, stable = _stable_equilibrium(problem, _State.of_rod(rod), tol,
-                                                              int(max_iter))
-    state = point.state
+    try:
+        point, iterations, residual, stable, bound = _stable_equilibrium(
+            problem, _State.of_rod(rod), tol, max_iter, escapes)
+    except StaticsError as error:
+        reached = getattr(error, "point", None)
+        if reached is not None:
+            _store(rod, reached.state)
+        saddle = getattr(error, "saddle", None)
+        if saddle is not None:
+            error.saddle_rod = rod.copy()
+            _store(error.saddle_rod, saddle.state)
+        raise
+    _store(rod, point.state)
+    return _result(rod, problem, boundary, end_distance, twist, criterion, iterations, residual,
+                   point.energy, point.force, stable, bound)
+
+
+def _store(rod: Rod, state: _State) -> None:
+    """Write a solver state into the rod (positions, twist, frames), velocities untouched."""
     rod.positions[:] = state.x
     rod.twist[:] = state.theta
     rod.d1[:] = state.d1
     rod.tangents[:] = state.tangent
     rod.reference_twist[:] = state.ref_twist
     rod.update_frames()
-    return _result(rod, problem, boundary, end_distance, twist, criterion, iterations, residual,
-                   point.energy, point.force, stable)
 
 
 def loaded_equilibrium(material: Material, end_distance: float, twist: float = 0.0,
@@ -613,7 +784,9 @@ def loaded_equilibrium(material: Material, end_distance: float, twist: float = 0
     """The equilibrium an experiment reaches at end distance D [m]: twisted by Tw [rad] nearly
     straight, then bent in n_steps of continuation (a twisted rod can hold two stable shapes at
     one D, and the loading history picks one); where the branch is lost on the way, the state the
-    rod snaps to, solved afresh at D. At zero twist the elastica start is on the branch already."""
+    rod snaps to, followed with damped dynamics (loading_path, _snap), and the path continued on
+    the new branch to D (if even that fails, the state solved afresh at D). At zero twist the
+    elastica start is on the branch already."""
     d = check_end_distance(end_distance, material.length)
     twist = check_twist(twist)
     if twist == 0.0 or d >= 0.999 * material.length:
@@ -741,9 +914,16 @@ def loading_path(material: Material, twist: float = 0.0, end_distances=None,
     """Continuation in D from near-straight (0.999 L) down to d_min (default 0.2 L) at twist Tw [rad].
 
     end_distances: decreasing array [m], or a number of steps (default 32, spaced evenly in
-    sqrt(1 - D/L)). Each step starts from the previous shape scaled in x. With stop_at_stress
-    [Pa] the path stops where the peak stress first reaches it, and D is refined by brentq to
-    the point of equality, which becomes the last step.
+    sqrt(1 - D/L)). Each step starts from a predictor (_predictor: linear in s = sqrt(1 - D/L)
+    through the last two steps of the branch, or along the branch tangent), scaled in x to the
+    new D, and Newton follows the branch in a few iterations (2 to 5 for spaghetti at 50 to 2000
+    elements; more than CONTINUATION_MAX_ITER counts as lost). Where the branch is lost (Newton
+    fails, or ends on an equilibrium whose Hessian is not positive definite, as a twisted rod
+    loses stability), the rod snaps as in a slow experiment: damped dynamics from there to the
+    next stable state, polished by Newton (_snap); that step has snapped=True and the path goes
+    on along the new branch. With stop_at_stress [Pa] the path stops where the peak stress first
+    reaches it, and D is refined by brentq to the point of equality, which becomes the last step
+    (where the stress is first reached in a snap, the snapped state is the last step instead).
     """
     length = material.length
     twist = check_twist(twist)
@@ -774,11 +954,15 @@ def loading_path(material: Material, twist: float = 0.0, end_distances=None,
         if previous is None:
             eq = equilibrium(material, d, twist, n_elements=n_elements, **solve)
         else:
-            start = previous if len(steps) < 2 else _secant_predictor(steps[-2], previous, d)
-            eq = equilibrium(material, d, twist, initial=start, **solve)
+            eq = _next_step(material, twist, steps, d, solve)
         if stop_at_stress is not None and eq.peak_stress >= stop_at_stress:
-            upper = previous if previous is not None else None
-            found = _refine_fracture(material, twist, stop_at_stress, eq, upper, n_elements, solve)
+            if eq.snapped:
+                # sigma reached in the snap: the rod breaks as it loses stability (between the
+                # last two steps); no root to refine across the jump, the snapped state stands
+                found = eq
+            else:
+                found = _refine_fracture(material, twist, stop_at_stress, eq, previous,
+                                         n_elements, solve)
             steps.append(found)
             return LoadingPath(twist, criterion, stop_at_stress, steps, found)
         steps.append(eq)
@@ -786,13 +970,231 @@ def loading_path(material: Material, twist: float = 0.0, end_distances=None,
     return LoadingPath(twist, criterion, stop_at_stress, steps, None)
 
 
-def _secant_predictor(older: Equilibrium, last: Equilibrium, end_distance: float) -> Rod:
-    """A rod extrapolated linearly in D from two equilibria (positions and twist angles) to end_distance [m]."""
-    f = (end_distance - last.end_distance) / (last.end_distance - older.end_distance)
+def _gap(end_distance: float, length: float) -> float:
+    """s = sqrt(1 - D / L), the path parameter: the buckling amplitude grows about linearly in it."""
+    return math.sqrt(max(0.0, 1.0 - end_distance / length))
+
+
+def _predictor(steps: list, end_distance: float) -> Rod:
+    """Continuation predictor at end_distance [m] from the path so far (positions and twist angles):
+    linear in s = sqrt(1 - D / L) through the last two steps on the current branch, or along the
+    tangent (end_distance_derivative) from the last step alone (first step, or just after a snap)."""
+    last = steps[-1]
+    length = last.rod.material.length
+    s_last, s_new = _gap(last.end_distance, length), _gap(end_distance, length)
     rod = last.rod.copy()
-    rod.positions += f * (last.rod.positions - older.rod.positions)
-    rod.twist += f * (last.rod.twist - older.rod.twist)
+    if len(steps) >= 2 and not last.snapped:
+        older = steps[-2]
+        s_old = _gap(older.end_distance, length)
+        if s_last != s_old:
+            f = (s_new - s_last) / (s_last - s_old)
+            rod.positions += f * (last.rod.positions - older.rod.positions)
+            rod.twist += f * (last.rod.twist - older.rod.twist)
+            return rod
+    try:
+        dx, dtheta = end_distance_derivative(last)
+    except StaticsError:
+        return rod
+    # dD/ds = -2 L s: a step linear in s, not in D (near straight the amplitude goes as sqrt(L - D))
+    delta = -2.0 * length * s_last * (s_new - s_last) if s_last > 0.0 else end_distance - last.end_distance
+    rod.positions += delta * dx
+    rod.twist += delta * dtheta
     return rod
+
+
+def _next_step(material: Material, twist: float, steps: list, end_distance: float,
+               solve: dict) -> Equilibrium:
+    """The path's equilibrium at end_distance [m] after its last step: Newton from the continuation
+    predictor (at most CONTINUATION_MAX_ITER iterations, no restarts); where that fails or ends on
+    an unstable equilibrium, the branch is lost and the rod snaps (_snap)."""
+    start = _rod_from_initial(material, end_distance, twist, _predictor(steps, end_distance))
+    max_iter = min(int(solve["max_iter"]), CONTINUATION_MAX_ITER)
+    try:
+        eq = _solve(start, end_distance, twist, solve["tol"], max_iter, solve["criterion"], escapes=0)
+    except StaticsError:
+        return _snap(material, twist, end_distance, start, solve)   # start: where Newton got to
+    if eq.stable:
+        return eq
+    return _snap(material, twist, end_distance, eq.rod, solve)
+
+
+def _unstable_mode(problem: _Problem, point: _Point) -> np.ndarray | None:
+    """The softest mode of the symmetric Hessian as a DOF vector (4M-1,) [m, rad] with its largest
+    vertex displacement 1 m, signed downhill; None where the Hessian is positive definite."""
+    upper = _symmetric_band(problem, point)
+    if _is_positive_definite(upper):
+        return None
+    step = _escape_step(problem, point, upper)
+    positions = np.max(np.abs(np.delete(step, np.s_[3::4])))
+    return step / positions if positions > 0.0 else None
+
+
+def _kick(problem: _Problem, point: _Point, rod: Rod) -> None:
+    """Set the rod's velocities (in place) to grow along the unstable mode from an amplitude of
+    SNAP_KICK L at its own rate sigma (H phi = -sigma^2 M phi along it, at least 0.1 times the lowest
+    bending frequency): the small perturbation that starts a slow experiment's snap."""
+    mode = _unstable_mode(problem, point)
+    if mode is None:
+        return
+    dx = np.empty_like(rod.positions)
+    dtheta = np.empty_like(rod.twist)
+    deinterleave(mode, dx, dtheta)
+    band = _upper_symmetric(problem.hessian(point.state))
+    curvature = float(mode @ _symmetric_product(band, mode))       # phi^T H phi [N m]
+    inertia = float(np.sum(rod.vertex_mass[:, None] * dx ** 2) + np.sum(rod.link_inertia * dtheta ** 2))
+    rate = max(math.sqrt(max(-curvature, 0.0) / inertia),
+               0.1 * problem.material.bending_mode_frequency(1))
+    speed = SNAP_KICK * problem.material.length * rate
+    rod.velocities[:] = speed * dx
+    rod.twist_rate[:] = speed * dtheta
+
+
+def _symmetric_product(upper: np.ndarray, vector: np.ndarray) -> np.ndarray:
+    """A symmetric band matrix in upper layout (BANDWIDTH + 1, N) times a vector (N,)."""
+    n = vector.size
+    out = upper[BANDWIDTH] * vector
+    for k in range(1, BANDWIDTH + 1):
+        row = upper[BANDWIDTH - k, k:]          # entries (c - k, c)
+        out[:n - k] += row * vector[k:]
+        out[k:] += row * vector[:n - k]
+    return out
+
+
+def _snap(material: Material, twist: float, end_distance: float, rod: Rod, solve: dict) -> Equilibrium:
+    """The stable state the rod snaps to at end_distance [m] from where its branch was lost (rod:
+    the unstable equilibrium the branch continues into, or the state Newton reached), as a slow
+    experiment finds it. Kicked along the unstable mode (_kick), the rod moves under its own
+    dynamics with the hinged stages at Tw until the kinetic energy has passed its peak; from then
+    on an artificial viscous damping of SNAP_DAMPING times the lowest bending frequency omega_1
+    is added; once the kinetic energy is below SNAP_KINETIC of its peak, Newton polishes the state
+    (no restarts), accepted where it converges to a stable equilibrium. The dynamics is
+    dynamics.simulate (velocities scaled down every SNAP_CHUNK steps for the damping) up to
+    SNAP_EXPLICIT_ELEMENTS elements; on finer meshes, where the explicit step (~h^2) would make a
+    snap cost hours, the same equations of motion integrated implicitly (_implicit_motion).
+    StaticsError if no stable state is found within SNAP_PERIODS periods 2 pi / omega_1."""
+    boundary = boundary_conditions(twist)
+    problem = _Problem.build(rod, boundary)
+    rod = rod.copy()
+    rod.velocities[:] = 0.0
+    rod.twist_rate[:] = 0.0
+    _kick(problem, _Point.at(problem, _State.of_rod(rod)), rod)
+    motion = _explicit_motion if rod.n_links <= SNAP_EXPLICIT_ELEMENTS else _implicit_motion
+    polishes = 0
+    for state in motion(problem, rod, boundary):
+        polishes += 1
+        if polishes % SNAP_POLISH_EVERY != 1:
+            continue
+        trial = state.copy()
+        trial.velocities[:] = 0.0
+        trial.twist_rate[:] = 0.0
+        try:
+            eq = _solve(trial, end_distance, twist, solve["tol"], SNAP_POLISH_ITER,
+                        solve["criterion"], escapes=0)
+        except StaticsError:
+            continue
+        if eq.stable:
+            eq.snapped = True
+            return eq
+    raise StaticsError(
+        f"no stable state found after the loss of stability at end_distance = {end_distance:g} m "
+        f"(twist {twist:g} rad): the damped dynamics did not settle within {SNAP_PERIODS} periods "
+        "of the lowest bending mode")
+
+
+class _Settling:
+    """Kinetic-energy bookkeeping of a snap: undamped until the kinetic energy has passed its peak
+    (fallen below half of it), then damped; settled once below SNAP_KINETIC of the peak."""
+
+    def __init__(self):
+        self.peak = 0.0
+        self.damped = False
+
+    def update(self, kinetic: float) -> bool:
+        """Record the kinetic energy [J]; True once the motion has settled enough to polish."""
+        self.peak = max(self.peak, kinetic)
+        self.damped = self.damped or kinetic < 0.5 * self.peak
+        return self.damped and kinetic <= SNAP_KINETIC * self.peak
+
+
+def _explicit_motion(problem: _Problem, rod: Rod, boundary: tuple):
+    """Rods along the damped snap, from dynamics.simulate in chunks of
+    SNAP_CHUNK steps of SNAP_DT times the stability limit; yields the settled ones."""
+    omega = problem.material.bending_mode_frequency(1)
+    dt = SNAP_DT * stable_time_step(rod)
+    chunk = SNAP_CHUNK * dt
+    decay = math.exp(-SNAP_DAMPING * omega * chunk)
+    settling = _Settling()
+    time = 0.0
+    while time < SNAP_PERIODS * 2.0 * math.pi / omega:
+        try:
+            run = simulate(rod, boundary, n_steps=SNAP_CHUNK, dt=dt, sample_interval=chunk)
+        except SimulationError as error:
+            raise StaticsError(f"the snap after a loss of stability could not be followed: {error}") from None
+        rod = run.final
+        time += chunk
+        settled = settling.update(float(run.energy("kinetic")[-1]))
+        if settling.damped:
+            rod.velocities *= decay
+            rod.twist_rate *= decay
+        if settled:
+            yield rod
+
+
+def _implicit_motion(problem: _Problem, rod: Rod, boundary: tuple):
+    """The same damped motion as _explicit_motion, integrated by linearised backward Euler:
+    (M / dt^2 + gamma M / dt + H) dq = -g + M v / dt, v <- dq / dt, with the lumped masses M of
+    the dynamics (vertex masses, edge polar inertias), the Hessian H of the energy and the
+    damping rate gamma (0 before the kinetic-energy peak). dt starts at SNAP_IMPLICIT_DT / omega_1
+    (so the bending modes that snap are followed in time) and is halved where a step would raise
+    kinetic plus elastic energy by more than SNAP_IMPLICIT_ENERGY times the kinetic energy, or move
+    a vertex by more than MAX_STEP_POSITION L (an angle by more than that in rad), and grows back
+    by 1.5 per accepted step; backward Euler damps the modes with omega dt >> 1 (the stiff stretch
+    and twist waves, which an explicit step must resolve). Yields the settled rods; stops after
+    SNAP_PERIODS periods or SNAP_IMPLICIT_STEPS tried steps."""
+    omega = problem.material.bending_mode_frequency(1)
+    dt_max = SNAP_IMPLICIT_DT / omega
+    dt = dt_max
+    n = n_dofs(rod.n_vertices)
+    mass = np.empty(n)
+    interleave(np.repeat(rod.vertex_mass[:, None], 3, axis=1), rod.link_inertia, mass)
+    velocity = np.empty(n)
+    interleave(rod.velocities, rod.twist_rate, velocity)
+    velocity[problem.fixed] = 0.0
+    point = _Point.at(problem, _State.of_rod(rod))
+    settling = _Settling()
+    kinetic = 0.5 * float(mass @ velocity ** 2)
+    time = 0.0
+    slack = 1e-9 * problem.energy_scale
+    for _ in range(SNAP_IMPLICIT_STEPS):
+        if time >= SNAP_PERIODS * 2.0 * math.pi / omega:
+            return
+        gamma = SNAP_DAMPING * omega if settling.damped else 0.0
+        band = problem.hessian(point.state)
+        band[BANDWIDTH] += mass * (1.0 / dt ** 2 + gamma / dt)
+        factors = _BandedLU(band)
+        rhs = -point.gradient + mass * velocity / dt
+        rhs[problem.fixed] = 0.0
+        step = factors.solve(rhs) if factors.ok else None
+        if step is not None and np.all(np.isfinite(step)) and _step_size(problem, step) <= MAX_STEP_POSITION:
+            trial = _move(problem, point, step)
+            new_velocity = step / dt
+            new_kinetic = 0.5 * float(mass @ new_velocity ** 2)
+            # (a linearised step lengthens edges it turns, to second order: allow a little of that)
+            allowed = point.energy + kinetic + SNAP_IMPLICIT_ENERGY * max(kinetic, new_kinetic) + slack
+            if math.isfinite(trial.energy) and trial.energy + new_kinetic <= allowed:
+                point, velocity, kinetic = trial, new_velocity, new_kinetic
+                time += dt
+                dt = min(dt_max, 1.5 * dt)
+                if settling.update(kinetic):
+                    out = rod.copy()
+                    _store(out, point.state)
+                    deinterleave(velocity, out.velocities, out.twist_rate)
+                    yield out
+                continue
+        dt *= 0.5
+        if dt < 1e-6 * dt_max:
+            raise StaticsError("the snap after a loss of stability could not be followed: the "
+                               "implicit step fell below 1e-6 of its start")
 
 
 def _refine_fracture(material: Material, twist: float, sigma: float, below: Equilibrium,
