@@ -27,6 +27,9 @@ from .resolution import auto_time_step, resolve
 from .rod import Rod
 
 
+#: memory the companion run behind C may use for its history [bytes]
+C_HISTORY_BYTES = 256 * 2 ** 20
+
 #: settings every cascade summary reports: its resolution and fracture model
 RESOLUTION_KEYS = ("n_elements", "dt_s", "edges_per_lambda", "fracture_model", "crack_speed_m_s",
                    "opening_time_s", "incubation_time_s")
@@ -34,9 +37,11 @@ RESOLUTION_KEYS = ("n_elements", "dt_s", "edges_per_lambda", "fracture_model", "
 
 @dataclass(frozen=True)
 class FractureEvent:
-    """One fracture: time [s], arc-length position [m], stress and critical stress there [Pa],
-    the piece that broke (index along the rod at that time) and the elastic energy the crack
-    released [J] (bending and twist energy of the broken joint, never negative)."""
+    """One fracture: time [s] it started, arc-length position [m], the stress the criterion
+    compared (averaged over the incubation time in the dynamic model) and the critical stress
+    there [Pa], the piece that broke (index along the rod at that time) and the elastic energy
+    the crack released [J] (paper model: the bending and twist energy of the broken joint;
+    dynamic model: the work released while the crack opened; never negative)."""
 
     time: float
     position: float
@@ -426,10 +431,10 @@ def run_cascade(rod: Rod, boundary, sigma_c, min_fragment_length: float, *,
     breaks at t = 0 where it is most stressed, as in the paper's simulations); min_fragment_length
     lambda [m]; strength_disorder: relative spread of sigma_c along the rod; shape_disorder: [m]
     of random vertex displacement; seed makes both reproducible; dt [s] defaults to
-    resolution.auto_time_step; fracture_model: "dynamic"
-    (default: incubation-time criterion, a crack takes 2 r / crack speed to cut the section),
-    "paper" (instantaneous) or a fracture.FractureModel (see fracture.py, section 3). Runs until no joint can break any more (stop_when_done) or
-    for duration [s].
+    resolution.auto_time_step; fracture_model: "dynamic" (default: incubation-time criterion, a
+    crack takes 2 r / crack speed to cut the section), "paper" (instantaneous) or a
+    fracture.FractureModel (see fracture.py, section 3). Runs until no joint can break any more
+    (stop_when_done) or for duration [s]; cracks still opening at the end are cut then.
     """
     code = criterion_code(criterion)
     criterion = criterion_name(code)
@@ -469,6 +474,9 @@ def run_cascade(rod: Rod, boundary, sigma_c, min_fragment_length: float, *,
     run = _CascadeRun(state, boundary, strength, lam, code, dt, sample_every,
                       model.opening_time(mat), freeze_fragments, model.averaging_time(), stresses)
     run.run(n_steps, True, stop_when_done)
+    for opening in list(run.openings):  # cracks still running through the section at the end
+        run.openings.remove(opening)
+        run._split(opening.vertex, float(opening.state[kernels.COH_WORK]), opening.event)
     history = run.history()
     stress_hist = stress_profile(history["curvature"], history["twist_density"], mat, criterion)
     state = run.state
@@ -494,17 +502,22 @@ def _post_fracture_curvature_ratio(run: _CascadeRun) -> tuple[float, float]:
     distance = max(first.position - s[0], s[-1] - first.position)
     wave_lambda = lam if lam > 0 else 2 * float(np.min(state.rest_lengths[state.link_on]))
     t_arrive = theory.bending_packet_time(state.material, wave_lambda, distance)
+    n_steps = max(1, int(round(t_arrive / run.dt)))
     probe = run._snapshot()
-    probe.sample_every = 1
-    probe.run(run.step + max(1, int(round(t_arrive / run.dt))), False, False)
+    # every step, unless the history (positions, twist, curvature, ... ~ 7 M floats a sample)
+    # would pass C_HISTORY_BYTES; then every k-th step, k at most a tenth of the averaging window
+    window = run.ring.shape[1]
+    every = int(np.ceil(n_steps * 7 * state.n_vertices * 8 / C_HISTORY_BYTES))
+    probe.sample_every = max(1, min(every, window // 10)) if window > 1 else 1
+    probe.run(run.step + n_steps, False, False)
     curvature = probe.history()["curvature"]
     ok = fracture_candidates(probe.state, lam, [o.vertex for o in probe.openings])
     if not np.any(ok) or curvature.size == 0:
         return float("nan"), float("nan")
     peak = float(np.max(curvature[:, ok]) / run.kappa_c)
-    window = run.ring.shape[1]
     if window > 1:
-        return float(np.max(trailing_mean(curvature[:, ok], window)) / run.kappa_c), peak
+        samples = max(1, int(round(window / probe.sample_every)))
+        return float(np.max(trailing_mean(curvature[:, ok], samples)) / run.kappa_c), peak
     return peak, peak
 
 

@@ -287,7 +287,7 @@ def internal_forces(x, theta, link_on, tangent, length, kb, ref_twist, d1, rest_
     energy[E_TWIST] = e_twist
 
 
-# Cracks that are opening (fracture model "opening", see fracture.py): joint coh_int[k, 0] transmits,
+# Cracks that are opening (fracture model "dynamic", fracture.py section 3): joint coh_int[k, 0] transmits,
 # instead of its elastic moments, the moments it carried when the crack started, scaled by
 # release_scale; the crack is through (the vertex is split) at global step coh_int[k, 1].
 # coh_real[k] = (m0 (3), T0, Eb0, Et0, t_start): generalised moments [J], the joint's bending and
