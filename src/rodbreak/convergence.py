@@ -164,29 +164,36 @@ def converge_cascade(material, twist: float = 0.0, *, end_distance: float | None
 
 
 def plot_convergence(report: ConvergenceReport):
-    """Figure: crack times and fragment count against the number of elements."""
+    """Figure: crack times and fragment count against the number of elements, the verdict above."""
+    import textwrap
+
     import matplotlib
 
     matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import MaxNLocator, NullLocator
 
-    fig, (ax_t, ax_n) = plt.subplots(1, 2, figsize=(9, 3.6), constrained_layout=True)
+    fig, (ax_t, ax_n) = plt.subplots(1, 2, figsize=(9, 3.8), constrained_layout=True)
     n = np.array([r["n_elements"] for r in report.rows])
     depth = max((len(r["crack_times_s"]) for r in report.rows), default=0)
     for k in range(1, depth):
         times = [r["crack_times_s"][k] * 1e6 if len(r["crack_times_s"]) > k else np.nan for r in report.rows]
         ax_t.plot(n, times, "o-", label=f"crack {k + 1}")
-    ax_t.set_xscale("log")
-    ax_t.set_xlabel("elements N")
+    ax_n.plot(n, [r["n_fragments"] for r in report.rows], "s-", color="k")
+    for ax in (ax_t, ax_n):
+        ax.set_xscale("log")
+        ax.xaxis.set_minor_locator(NullLocator())
+        ax.set_xticks(n, [str(v) for v in n])
+        ax.set_xlabel("elements N")
     ax_t.set_ylabel("crack time (us)")
+    ax_t.set_title("crack times (the first is at t = 0)", fontsize=10)
     if depth > 1:
         ax_t.legend(fontsize=8)
-    ax_t.set_title("crack times (the first is at t = 0)")
-    ax_n.plot(n, [r["n_fragments"] for r in report.rows], "s-", color="k")
-    ax_n.set_xscale("log")
-    ax_n.set_xlabel("elements N")
     ax_n.set_ylabel("pieces")
-    ax_n.set_title(report.verdict[:60], fontsize=9)
+    ax_n.yaxis.set_major_locator(MaxNLocator(integer=True))
+    ax_n.set_title("fragment count", fontsize=10)
+    model = report.settings.get("fracture_model", "")
+    fig.suptitle(textwrap.fill(f"{model} model: {report.verdict}", 90), fontsize=10)
     return fig
 
 

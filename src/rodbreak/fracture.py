@@ -179,6 +179,15 @@ def stress_squared(code, kappa2, tw, E, mu, r):
 
 
 @njit(cache=True)
+def joint_stress_squared(code, i, kb, ref_twist, theta, rest_length, E, mu, r):
+    """Square of the effective stress [Pa^2] at joint i: curvature 2 |kb_i| / l_i, twist density 2 m_i / l_i."""
+    vor = rest_length[i - 1] + rest_length[i]
+    kappa2 = 4.0 * (kb[i, 0] ** 2 + kb[i, 1] ** 2 + kb[i, 2] ** 2) / (vor * vor)
+    tw = 2.0 * (theta[i] - theta[i - 1] + ref_twist[i]) / vor
+    return stress_squared(code, kappa2, tw, E, mu, r)
+
+
+@njit(cache=True)
 def find_fracture(candidate, kb, ref_twist, theta, rest_length, inv_sigma_c2, code, E, mu, r):
     """(vertex, stress [Pa]) of the candidate joint most over its critical stress (inv_sigma_c2 =
     1 / sigma_c^2 per vertex, (M,)), or (NO_FRACTURE, 0) if every candidate is below it."""
@@ -188,10 +197,7 @@ def find_fracture(candidate, kb, ref_twist, theta, rest_length, inv_sigma_c2, co
     for i in range(1, candidate.shape[0] - 1):
         if not candidate[i]:
             continue
-        vor = rest_length[i - 1] + rest_length[i]
-        kappa2 = 4.0 * (kb[i, 0] ** 2 + kb[i, 1] ** 2 + kb[i, 2] ** 2) / (vor * vor)
-        tw = 2.0 * (theta[i] - theta[i - 1] + ref_twist[i]) / vor
-        sq = stress_squared(code, kappa2, tw, E, mu, r)
+        sq = joint_stress_squared(code, i, kb, ref_twist, theta, rest_length, E, mu, r)
         ratio = sq * inv_sigma_c2[i]
         if ratio >= best_ratio:
             best, best_ratio, best_sq = i, ratio, sq
@@ -217,10 +223,8 @@ def find_fracture_averaged(candidate, kb, ref_twist, theta, rest_length, inv_sig
         if not candidate[i]:
             continue
         if record:
-            vor = rest_length[i - 1] + rest_length[i]
-            kappa2 = 4.0 * (kb[i, 0] ** 2 + kb[i, 1] ** 2 + kb[i, 2] ** 2) / (vor * vor)
-            tw = 2.0 * (theta[i] - theta[i - 1] + ref_twist[i]) / vor
-            stress = math.sqrt(stress_squared(code, kappa2, tw, E, mu, r))
+            stress = math.sqrt(joint_stress_squared(code, i, kb, ref_twist, theta, rest_length,
+                                                    E, mu, r))
             ring_sum[i] += stress - ring[i, slot]
             ring[i, slot] = stress
         mean = ring_sum[i] / n_avg
