@@ -331,3 +331,16 @@ def test_dynamic_model_outcome_does_not_depend_on_the_time_step():
     b = cascade.predict(MAT, 0.0, min_fragment_length=0.03, dt=a.settings["dt_s"] / 2)
     ra, rb_ = level_row(a), level_row(b)
     assert compare_levels(ra, rb_)["ok"], (ra, rb_)
+
+
+def test_sweep_configs_take_the_fracture_model_and_auto_elements():
+    from rodbreak.cli import UserError, sweep_points
+
+    points = sweep_points({"protocol": "twist", "grid": {"fracture_model": ["dynamic", "paper"]},
+                           "fixed": {"n_elements": "auto", "crack_speed": "450 m/s",
+                                     "incubation_time": "5 us", "end_distance": "20 cm"}})
+    assert [p["fracture_model"] for p in points] == ["dynamic", "paper"]
+    assert points[0]["n_elements"] == "auto" and points[0]["incubation_time"] == pytest.approx(5e-6)
+    assert points[0]["crack_speed"] == pytest.approx(450.0)
+    with pytest.raises(UserError, match="n_elements must be 'auto' or an integer"):
+        sweep_points({"protocol": "twist", "fixed": {"n_elements": "fine"}})

@@ -398,8 +398,9 @@ POINT_KINDS = {
     "youngs_modulus": "stress", "poisson_ratio": "dimensionless", "twist_damping": "rate",
     "critical_stress": "stress", "duration": "time", "dt": "time",
     "strength_disorder": "dimensionless", "shape_disorder": "length", "lambda0": "length",
-    "v0": "speed", "lead_periods": "dimensionless", "n_elements": "int", "criterion": "str",
-    "material": "str", "freeze_fragments": "bool",
+    "v0": "speed", "lead_periods": "dimensionless", "n_elements": "elements", "criterion": "str",
+    "material": "str", "freeze_fragments": "bool", "fracture_model": "str", "crack_speed": "speed",
+    "incubation_time": "time",
 }
 SWEEP_SECTIONS = ("protocol", "samples", "seed", "grid", "fixed", "distributions")
 
@@ -409,7 +410,7 @@ def _point_value(name: str, value):
     if name not in POINT_KINDS:
         raise UserError(f"sweep config: unknown setting {name!r}; valid: {', '.join(POINT_KINDS)}")
     kind = POINT_KINDS[name]
-    if kind in ("str", "bool", "int"):
+    if kind in ("str", "bool", "int", "elements"):
         return convert(name, Setting(kind), value)
     return parse_quantity(value, kind, name)
 
