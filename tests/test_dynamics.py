@@ -159,8 +159,14 @@ def test_blow_up_is_reported_with_step_and_remedy():
     rod.positions[25, 1] += 1e-3  # violent kink (edges strained 2 %)
     rod.velocities[25, 1] = 5e4  # and an absurd kick
     rod.update_frames()
-    with pytest.raises(rb.SimulationError, match=r"step \d+ \(t = .*reduce dt"):
+    # dt is a third of the stability limit: the message names the strain and blames the state
+    with pytest.raises(rb.SimulationError, match=r"step \d+ \(t = .*edge strain passed .*not the time step"):
         rb.simulate(rod, (), n_steps=2000, dt=1e-6, check_every=10)
+    from rodbreak import kernels
+    from rodbreak.dynamics import blow_up_message, stable_time_step
+
+    near = blow_up_message("cascade", kernels.STATUS_NONFINITE, 7, 7e-6, 0.95 * stable_time_step(rod), rod)
+    assert "non-finite" in near and "use a smaller dt" in near
 
 
 def test_moving_end_follows_its_velocity():

@@ -17,8 +17,8 @@ import numpy as np
 
 from . import kernels, theory
 from .boundary import Assembled, assemble
-from .dynamics import (SimulationError, _run_arrays, check_time_step, energy_history,
-                       impose_boundary_velocities, stable_time_step)
+from .dynamics import (SimulationError, _run_arrays, blow_up_message, check_history_memory,
+                       check_time_step, chunk_steps, energy_history, impose_boundary_velocities)
 from .fracture import (FractureModel, criterion_code, criterion_name, fracture_candidates,
                        stress_profile)
 from .fracture import fracture_model as make_fracture_model
@@ -255,11 +255,7 @@ def _run_stretch(state: Rod, bc: Assembled, sigma_c: np.ndarray, candidates: np.
     for o, row in zip(openings, coh_state):
         o.state = row.copy()
     if status not in (kernels.STATUS_OK, kernels.STATUS_STOPPED, kernels.STATUS_OPENED):
-        what = ("positions became non-finite" if status == kernels.STATUS_NONFINITE
-                else f"an edge strain passed {kernels.MAX_STRAIN:g}")
-        raise SimulationError(
-            f"cascade blew up at step {step} (t = {t0 + step * dt:.6g} s): {what}; reduce dt (now "
-            f"{dt:.3g} s, stability limit {stable_time_step(state):.3g} s)")
+        raise SimulationError(blow_up_message("cascade", status, step, t0 + step * dt, dt, state))
     segment = _Segment(*(a[:got] for a in out), n_inserts=n_inserts)
     return status, step, int(vertex), float(stress), segment
 
@@ -340,14 +336,18 @@ class _CascadeRun:
     def run(self, n_steps: int, fracture_on: bool, stop_when_done: bool) -> None:
         """Advance to global step n_steps (or until nothing can break any more), cracking and splitting."""
         while True:
+            # the compiled loop returns every chunk of steps, so that Ctrl-C is seen promptly
+            target = min(n_steps, self.step + chunk_steps(self.state.n_vertices))
             status, self.step, vertex, stress, segment = _run_stretch(
                 self.state, self.bc, self.strength, self.candidates(), self.code, 0.0, self.dt,
-                self.step, n_steps, self.sample_every, self.skip_entry, self.energy, fracture_on,
+                self.step, target, self.sample_every, self.skip_entry, self.energy, fracture_on,
                 len(self.inserts), self.openings, self.opening_time, self._ring())
             self.segments.append(segment)
             self.skip_entry = True
             if status == kernels.STATUS_OK:
-                return
+                if self.step >= n_steps:
+                    return
+                continue
             if status == kernels.STATUS_STOPPED:
                 self._crack(vertex, stress)
             else:
@@ -449,7 +449,8 @@ def run_cascade(rod: Rod, boundary, sigma_c, min_fragment_length: float, *,
     n_steps = int(round(duration / dt))
     sample_every = 1 if sample_interval is None else max(
         1, int(round(require_positive("sample_interval", sample_interval, "s") / dt)))
-    rng = np.random.default_rng(seed)
+    check_history_memory(rod.n_vertices, n_steps // sample_every + 1)
+    rng = np.random.default_rng(check_seed(seed))
     mat = rod.material
 
     state = rod.copy()
@@ -529,6 +530,24 @@ def trailing_mean(history: np.ndarray, window: int) -> np.ndarray:
     return (total[window:] - total[:-window]) / window
 
 
+def check_seed(seed) -> int | None:
+    """A seed for numpy's generators: None or an integer in [0, 2^63)."""
+    if seed is None:
+        return None
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= int(seed) < 2 ** 63:
+        raise ParameterError(f"seed must be an integer in [0, 2^63), got {seed!r}")
+    return int(seed)
+
+
+def _check_run_size(material, res, options: dict) -> None:
+    """Refuse, before any statics, a cascade whose history would not fit (see check_history_memory)."""
+    duration = require_positive("duration", options.get("duration", 2e-3), "s")
+    interval = options.get("sample_interval", 1e-5)
+    every = 1 if interval is None else max(1, int(round(require_positive("sample_interval", interval, "s") / res.dt)))
+    check_history_memory(res.n_elements + 1, int(round(duration / res.dt)) // every + 1)
+    check_seed(options.get("seed"))
+
+
 def _lambda(material, min_fragment_length: float | None) -> float:
     """lambda [m]: the argument, else the material's min_fragment_length."""
     if min_fragment_length is None:
@@ -546,10 +565,13 @@ def replay(material, end_distance: float, twist: float = 0.0, *,
     equilibrium there is on the point of fracture (sigma_c = its peak stress, the paper's
     simulations). n_elements and dt default to a converged resolution (resolution.resolve);
     options go to run_cascade (duration, seed, disorder, ...)."""
-    from .statics import loaded_equilibrium
+    from .statics import check_twist_below_yield, loaded_equilibrium
 
     lam = _lambda(material, min_fragment_length)
     res = resolve(material, lam, n_elements, dt, fracture_model)
+    _check_run_size(material, res, options)
+    if material.critical_stress is not None:  # a twist past torsional yield breaks the rod unbent
+        check_twist_below_yield(material, twist, material.critical_stress, criterion)
     eq = loaded_equilibrium(material, end_distance, twist, n_elements=res.n_elements, criterion=criterion)
     result = run_cascade(eq.rod, eq.boundary, "replay", lam, criterion=criterion, dt=res.dt,
                          fracture_model=fracture_model, **options)
@@ -568,6 +590,7 @@ def predict(material, twist: float = 0.0, *, critical_stress: float | None = Non
 
     lam = _lambda(material, min_fragment_length)
     res = resolve(material, lam, n_elements, dt, fracture_model)
+    _check_run_size(material, res, options)
     end_distance, eq = fracture_end_distance(material, critical_stress, twist, criterion=criterion,
                                              n_elements=res.n_elements)
     result = run_cascade(eq.rod, eq.boundary, "replay", lam, criterion=criterion, dt=res.dt,

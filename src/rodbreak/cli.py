@@ -7,6 +7,7 @@ with code 2; --verbose shows the traceback as well.
 from __future__ import annotations
 
 import json
+import sys
 import traceback
 from dataclasses import dataclass
 from pathlib import Path
@@ -148,7 +149,9 @@ def material_from(settings: dict):
 def emit(payload: dict, as_json: bool, title: str) -> None:
     """Print a result: JSON (machine-readable) or a readable table."""
     if as_json:
-        typer.echo(json.dumps(payload, default=_json_default))
+        from .io import json_ready
+
+        typer.echo(json.dumps(json_ready(payload), allow_nan=False))
         return
     from rich.console import Console
     from rich.table import Table
@@ -168,17 +171,6 @@ def _fmt(value) -> str:
     return f"{value:.6g}" if isinstance(value, float) else str(value)
 
 
-def _json_default(value):
-    """JSON for numpy scalars and arrays."""
-    import numpy as np
-
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    raise TypeError(f"not JSON serialisable: {type(value).__name__}")
-
-
 # --- commands -----------------------------------------------------------------------------
 
 Opt = typer.Option
@@ -187,7 +179,8 @@ Opt = typer.Option
 @app.callback()
 def _main(verbose: bool = Opt(False, "--verbose", "-v", help="show details (tracebacks) on errors")) -> None:
     """rodbreak: twist- and quench-controlled fracture of brittle rods (Heisser et al.)."""
-    STATE["verbose"] = verbose
+    if verbose:
+        STATE["verbose"] = True
 
 
 @app.command()
@@ -218,6 +211,10 @@ def run(
     --critical-stress), then the cascade."""
     given = dict(locals())
     settings = resolve(RUN_SETTINGS, given, load_config(config))
+    if settings["end-distance"] is not None and settings["critical-stress"] is not None:
+        raise UserError("give --end-distance (replay a measured trial) or --critical-stress (predict), not both")
+    if movie and output is None:
+        raise UserError("--movie writes into the --output folder: give --output DIR as well")
     result = run_experiment(settings)
     summary = result.summary()
     if output is not None:
@@ -253,25 +250,41 @@ def model_from(settings: dict):
 
 
 def write_run_outputs(result, settings: dict, folder: Path, movie: bool) -> list[str]:
-    """summary.json, trajectory.h5 and a VTK series (and movies) of a cascade into folder."""
+    """summary.json, trajectory.h5 and a VTK series (and movies) of a cascade into folder.
+
+    The folder is built under a temporary name beside it and renamed when complete, so an
+    interrupted run leaves no half-written folder (an existing folder is replaced only then)."""
+    import shutil
+    import tempfile
+
     from . import io
 
-    folder.mkdir(parents=True, exist_ok=True)
-    files = []
-    summary_path = folder / "summary.json"
-    with io.atomic_write(summary_path, "w") as fh:
-        json.dump(result.summary(), fh, indent=2, default=_json_default)
-    files.append(str(summary_path))
-    attrs = {f"cli_{key.replace('-', '_')}": value for key, value in settings.items()}
-    files.append(str(io.save_trajectory(result, folder / "trajectory.h5", seed=settings.get("seed"),
-                                        attrs=attrs)))
-    files.append(str(io.write_vtk_series(result, folder / "vtk" / "cascade.pvd")))
-    if movie:
-        from .movie import write_movie
+    folder = Path(folder)
+    folder.parent.mkdir(parents=True, exist_ok=True)
+    work = Path(tempfile.mkdtemp(prefix=f".{folder.name}.partial-", dir=folder.parent))
+    try:
+        names = ["summary.json", "trajectory.h5", "vtk/cascade.pvd"]
+        io.dump_json(result.summary(), work / "summary.json")
+        attrs = {f"cli_{key.replace('-', '_')}": value for key, value in settings.items()}
+        io.save_trajectory(result, work / "trajectory.h5", seed=settings.get("seed"), attrs=attrs)
+        io.write_vtk_series(result, work / "vtk" / "cascade.pvd")
+        if movie:
+            from .movie import write_movie
 
-        for name in ("cascade.mp4", "cascade.gif"):
-            files.append(str(write_movie(result, folder / name)))
-    return files
+            for name in ("cascade.mp4", "cascade.gif"):
+                write_movie(result, work / name)
+                names.append(name)
+        if folder.exists():
+            old = Path(tempfile.mkdtemp(prefix=f".{folder.name}.old-", dir=folder.parent))
+            folder.rename(old / folder.name)
+            work.rename(folder)
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            work.rename(folder)
+    except BaseException:
+        shutil.rmtree(work, ignore_errors=True)
+        raise
+    return [str(folder / name) for name in names]
 
 
 @app.command()
@@ -306,7 +319,14 @@ def shape(
     payload = {"kappa_max_per_m": eq.kappa_max, "end_distance_m": eq.end_distance,
                "twist_rad": eq.twist, "energy_j": eq.energy, "end_force_n": eq.end_force,
                "end_torque_n_m": eq.end_torque, "peak_stress_pa": eq.peak_stress,
-               "iterations": eq.iterations, "residual": eq.residual, "n_elements": n}
+               "iterations": eq.iterations, "residual": eq.residual, "n_elements": n,
+               "critical_stress_pa": mat.critical_stress,
+               "above_critical_stress": (None if mat.critical_stress is None
+                                         else bool(eq.peak_stress >= mat.critical_stress))}
+    if payload["above_critical_stress"]:
+        typer.echo(f"rodbreak: note: the peak stress {eq.peak_stress:.4g} Pa is above sigma_c = "
+                   f"{mat.critical_stress:.4g} Pa: a real rod would have broken before this shape",
+                   err=True)
     if figure is not None:
         from .plots import plot_equilibrium, save_figure
 
@@ -605,9 +625,7 @@ def converge(
         table = out / "convergence.csv"
         with io.atomic_write(table, "w") as fh:
             report.table().to_csv(fh, index=False)
-        report_path = out / "convergence.json"
-        with io.atomic_write(report_path, "w") as fh:
-            json.dump(payload, fh, indent=2, default=_json_default)
+        report_path = io.dump_json(payload, out / "convergence.json")
         figure = _as_list(save_figure(plot_convergence(report), out / "convergence.png"))
         payload["files"] = [str(table), str(report_path)] + [str(p) for p in figure]
     if as_json:
@@ -657,6 +675,10 @@ def main(argv: list[str] | None = None) -> int:
     def one_line(message, category, filename, lineno, file=None, line=None):
         typer.echo(f"rodbreak: warning: {str(message).splitlines()[0]}", err=True)
 
+    argv = list(sys.argv[1:] if argv is None else argv)
+    STATE["verbose"] = "--verbose" in argv or "-v" in argv  # before or after the subcommand
+    if STATE["verbose"]:
+        argv = [a for a in argv if a not in ("--verbose", "-v")] or ["--help"]
     try:
         with warnings.catch_warnings():
             warnings.showwarning = one_line

@@ -37,6 +37,43 @@ class SimulationError(RuntimeError):
     """A run produced non-finite or exploded values; the message names the step, time and remedy."""
 
 
+#: vertex-steps of one call of the compiled loop (about 0.15 s of work): between calls Python
+#: sees Ctrl-C, so a run stops within a fraction of a second
+CHUNK_VERTEX_STEPS = 2_000_000
+#: largest history a run may hold [bytes]: samples x vertices x (positions, twist, curvature,
+#: twist density, stress; about 7 floats) x 3 (the merged and derived copies)
+HISTORY_LIMIT_BYTES = 2 * 2 ** 30
+
+
+def chunk_steps(n_vertices: int) -> int:
+    """Steps per call of the compiled loop for a rod of n_vertices."""
+    return max(1000, CHUNK_VERTEX_STEPS // max(1, n_vertices))
+
+
+def check_history_memory(n_vertices: int, n_samples: int) -> None:
+    """ParameterError, before any work, if the sampled history would exceed HISTORY_LIMIT_BYTES."""
+    need = float(n_samples) * n_vertices * 7 * 8 * 3
+    if need > HISTORY_LIMIT_BYTES:
+        raise ParameterError(
+            f"the history would take {need / 2 ** 30:.3g} GiB ({n_samples:.3g} samples of {n_vertices} "
+            f"vertices), more than the {HISTORY_LIMIT_BYTES / 2 ** 30:g} GiB limit: use a longer "
+            "sample_interval (--sample-interval) or a shorter duration (--duration)")
+
+
+def blow_up_message(what: str, status: int, step: int, time: float, dt: float, rod: Rod) -> str:
+    """One line on a blown-up run: which quantity blew up and the likely cause."""
+    quantity = ("positions became non-finite" if status == kernels.STATUS_NONFINITE
+                else f"an edge strain passed {kernels.MAX_STRAIN:g}")
+    limit = stable_time_step(rod)
+    if dt > 0.9 * limit:
+        cause = (f"dt = {dt:.3g} s is at the stability limit {limit:.3g} s: use a smaller dt "
+                 "(or leave it unset to have it chosen)")
+    else:
+        cause = (f"not the time step (dt = {dt:.3g} s is {dt / limit:.2g} of the stability limit): "
+                 "check the boundary conditions and that the initial state is near equilibrium")
+    return f"{what} blew up at step {step} (t = {time:.6g} s): {quantity}; likely cause: {cause}"
+
+
 def stable_time_step(rod: Rod) -> float:
     """Largest stable Verlet step [s]: min over edges of stretch h / c_E, twist h / c_theta, bending h^2 / (2 sqrt(EI / rho A))."""
     h = float(np.min(rod.rest_lengths[rod.link_on]))
@@ -119,10 +156,11 @@ def simulate(rod: Rod, boundary=(), *, duration: float | None = None, n_steps: i
         sample_every = max(1, int(round(require_positive("sample_interval", sample_interval, "s") / dt)))
     if int(check_every) != check_every or check_every < 1:
         raise ParameterError(f"check_every must be an integer >= 1, got {check_every!r}")
+    n_samples = n_steps // sample_every + 1
+    check_history_memory(rod.n_vertices, n_samples)
     state = rod.copy()
     bc = assemble(state, boundary)
     impose_boundary_velocities(state, bc)
-    n_samples = n_steps // sample_every + 1
     m, n_links = state.n_vertices, state.n_links
     out_t = np.zeros(n_samples)
     out_x = np.zeros((n_samples, m, 3))
@@ -131,19 +169,21 @@ def simulate(rod: Rod, boundary=(), *, duration: float | None = None, n_steps: i
     out_tw = np.zeros((n_samples, m))
     out_energy = np.zeros((n_samples, kernels.N_ENERGY))
     no_fracture = np.zeros(m, dtype=np.bool_)
-    status, step, got, _, _ = kernels.integrate(
-        *_run_arrays(state, bc), float(t0), dt, 0, n_steps, sample_every, int(check_every),
-        out_t, out_x, out_theta, out_kappa, out_tw, out_energy, False,
-        np.zeros(kernels.N_ENERGY), False, no_fracture, np.ones(m), 0, 0.0, 0.0, 0.0,
-        np.zeros((0, 2), dtype=np.int64), np.zeros((0, kernels.N_COH_REAL)), np.zeros((0, 3)), 1.0,
-        np.zeros((m, 1)), np.zeros(m), np.zeros(2, dtype=np.int64))
-    if status != kernels.STATUS_OK:
-        what = ("positions became non-finite" if status == kernels.STATUS_NONFINITE
-                else f"an edge strain passed {kernels.MAX_STRAIN:g}")
-        raise SimulationError(
-            f"simulation blew up at step {step} (t = {t0 + step * dt:.6g} s): {what}; reduce dt "
-            f"(now {dt:.3g} s, stability limit {stable_time_step(state):.3g} s) or check the "
-            "boundary conditions and initial state")
+    energy = np.zeros(kernels.N_ENERGY)
+    step, got = 0, 0
+    while True:  # in chunks, so that Ctrl-C is seen between them
+        target = min(n_steps, step + chunk_steps(m))
+        status, step, taken, _, _ = kernels.integrate(
+            *_run_arrays(state, bc), float(t0), dt, step, target, sample_every, int(check_every),
+            out_t[got:], out_x[got:], out_theta[got:], out_kappa[got:], out_tw[got:],
+            out_energy[got:], step > 0, energy, False, no_fracture, np.ones(m), 0, 0.0, 0.0, 0.0,
+            np.zeros((0, 2), dtype=np.int64), np.zeros((0, kernels.N_COH_REAL)), np.zeros((0, 3)),
+            1.0, np.zeros((m, 1)), np.zeros(m), np.zeros(2, dtype=np.int64))
+        got += taken
+        if status != kernels.STATUS_OK:
+            raise SimulationError(blow_up_message("simulation", status, step, t0 + step * dt, dt, state))
+        if step >= n_steps:
+            break
     return DynamicsResult(times=out_t[:got], positions=out_x[:got], twist=out_theta[:got],
                           curvature=out_kappa[:got], twist_density=out_tw[:got],
                           energies=out_energy[:got], final=state, dt=dt, n_steps=n_steps)

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import os
 import tempfile
 import xml.etree.ElementTree as ET
@@ -100,6 +101,31 @@ def atomic_write(path, mode: str = "w", encoding: str | None = "utf-8",
 # =======================================================================================
 # History views shared by files, figures and movies
 # =======================================================================================
+
+def json_ready(value):
+    """A copy of nested dicts/lists/tuples with numpy scalars and arrays as Python values and
+    non-finite floats as None, so that strict JSON (allow_nan=False) can hold it."""
+    if isinstance(value, dict):
+        return {str(k): json_ready(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_ready(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return json_ready(value.tolist())
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, Path):
+        return str(value)
+    return value
+
+
+def dump_json(value, path, indent: int = 2) -> Path:
+    """Write strict JSON (NaN and inf as null) atomically."""
+    with atomic_write(path, "w") as fh:
+        json.dump(json_ready(value), fh, indent=indent, allow_nan=False)
+    return Path(path)
+
 
 def material_of(result) -> Material:
     """The Material of a result (CascadeResult, DynamicsResult, Trajectory or Equilibrium)."""

@@ -42,10 +42,7 @@ def _ok(table: pd.DataFrame) -> pd.DataFrame:
 
 def _write_summary(folder: Path, summary: dict) -> Path:
     """summary.json of an experiment (atomic)."""
-    path = folder / "summary.json"
-    with io.atomic_write(path, "w") as fh:
-        json.dump(summary, fh, indent=2, default=float)
-    return path
+    return io.dump_json(summary, folder / "summary.json")
 
 
 def model_axes(fracture_model: str) -> dict:
@@ -263,8 +260,6 @@ def reproduce(out_dir, *, full: bool = False, workers: int | None = None, schedu
             fracture_model="paper", **common),
         "quench": quench_experiment(paper / "quench", size["quench_speeds"],
                                     samples=size["quench_samples"], fracture_model="paper", **common)}
-    path = out / "report.json"
-    with io.atomic_write(path, "w") as fh:
-        json.dump(report, fh, indent=2, default=float)
+    path = io.dump_json(report, out / "report.json")
     report["report"] = str(path)
     return report
