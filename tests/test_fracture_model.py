@@ -336,11 +336,16 @@ def test_dynamic_model_outcome_does_not_depend_on_the_time_step():
 def test_sweep_configs_take_the_fracture_model_and_auto_elements():
     from rodbreak.cli import UserError, sweep_points
 
-    points = sweep_points({"protocol": "twist", "grid": {"fracture_model": ["dynamic", "paper"]},
+    points = sweep_points({"protocol": "twist", "grid": {"incubation_time": ["5 us", "10 us"]},
                            "fixed": {"n_elements": "auto", "crack_speed": "450 m/s",
-                                     "incubation_time": "5 us", "end_distance": "20 cm"}})
-    assert [p["fracture_model"] for p in points] == ["dynamic", "paper"]
-    assert points[0]["n_elements"] == "auto" and points[0]["incubation_time"] == pytest.approx(5e-6)
-    assert points[0]["crack_speed"] == pytest.approx(450.0)
+                                     "fracture_model": "dynamic", "end_distance": "20 cm"}})
+    assert [p["incubation_time"] for p in points] == pytest.approx([5e-6, 1e-5])
+    assert points[0]["n_elements"] == "auto" and points[0]["crack_speed"] == pytest.approx(450.0)
+    both = sweep_points({"protocol": "twist", "grid": {"fracture_model": ["dynamic", "paper"]},
+                         "fixed": {"n_elements": 50, "end_distance": "20 cm"}})
+    assert [p["fracture_model"] for p in both] == ["dynamic", "paper"]
+    with pytest.raises(UserError, match="apply to fracture_model='dynamic' only"):
+        sweep_points({"protocol": "twist", "fixed": {"fracture_model": "paper", "crack_speed": "450 m/s",
+                                                     "end_distance": "20 cm"}})
     with pytest.raises(UserError, match="n_elements must be 'auto' or an integer"):
         sweep_points({"protocol": "twist", "fixed": {"n_elements": "fine"}})

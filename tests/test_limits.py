@@ -130,3 +130,35 @@ def test_run_output_folder_appears_only_when_complete(capfd, tmp_path, monkeypat
     code, _, _ = _cli(capfd, *args, tmp_path / "fresh")
     assert code == 2 and not (tmp_path / "fresh").exists()
 
+
+
+def test_usage_errors_are_one_line(capfd):
+    for args, text in ((["run", "--seed", "abc"], "--seed"), (["run", "--bogus", "1"], "No such option"),
+                       (["phase-diagram", "--out", "x", "--samples", "2.7"], "--samples")):
+        code, _, err = _cli(capfd, *args)
+        assert code == 2 and err.count("\n") == 1 and text in err and "Usage" not in err
+
+
+def test_ctrl_c_stops_a_run_within_a_second_with_exit_130(capfd):
+    import signal
+    import threading
+
+    # binary fracture leaves two pieces that could still break, so the cascade runs its whole
+    # duration: 10 s of rod time at 1 us steps, about 40 s of work
+    args = ["run", "--end-distance", "22.1cm", "--twist", "300deg", "--elements", "50",
+            "--fracture-model", "paper", "--sample-interval", "1ms", "--json", "--duration"]
+    assert _cli(capfd, *args, "1ms")[0] == 0  # compiled and warm
+    sent = []
+
+    def interrupt():
+        sent.append(time.perf_counter())
+        signal.raise_signal(signal.SIGINT)  # handled in the main thread, inside the compiled loop
+
+    timer = threading.Timer(1.0, interrupt)
+    timer.start()
+    try:
+        code, _, err = _cli(capfd, *args, "10s")
+    finally:
+        timer.cancel()
+    assert sent and time.perf_counter() - sent[0] < 1.0
+    assert code == 130 and "interrupted" in err and err.count("\n") == 1

@@ -27,6 +27,7 @@ from scipy.optimize import curve_fit
 from scipy.signal import find_peaks
 
 from .material import Material, ParameterError, require_nonnegative, require_positive
+from .units import check_expression
 from .statics import StaticsError, loaded_equilibrium
 
 STANDARD_GRAVITY = 9.80665          # g [m/s^2]
@@ -659,14 +660,17 @@ def to_si(values, header: str, unit: str | None, target: str) -> np.ndarray:
     if target == "rad/s" and re.search(r"hz|hertz", unit, re.IGNORECASE):
         raise ParameterError(f"column {header!r} must have units of angular frequency (e.g. rad/s); for "
                              f"cycles per second name the column 'frequency [{unit}]'")
+    check_expression(unit, f"column {header!r}", ureg)  # '9**9**9 m' would hang pint, '10**400' overflow
     try:
         return ureg.Quantity(values, unit).to(target or "dimensionless").magnitude
-    except pint.errors.DimensionalityError:
-        got = ureg.get_dimensionality(unit)
+    except pint.errors.DimensionalityError as err:
+        try:
+            got = ureg.get_dimensionality(unit)
+        except Exception:  # pint reads some units for conversion only ('m % m')
+            got = err.dim1
         raise ParameterError(f"column {header!r} must have units of {expected} (e.g. {target or '1'}), "
                              f"got {unit!r} ({got})") from None
-    except (pint.errors.UndefinedUnitError, pint.errors.DefinitionSyntaxError, AttributeError,
-            TypeError, ValueError, AssertionError):
+    except Exception:  # undefined or unreadable units; pint raises all kinds (KeyError for '(km)**(0)')
         raise ParameterError(f"column {header!r}: unknown unit {unit!r} (expected units of {expected})") from None
 
 
@@ -677,6 +681,11 @@ def read_bench_table(path, columns: Mapping[str, str], optional: Mapping[str, st
     try:
         raw = pd.read_csv(path, comment="#", skipinitialspace=True)
     except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError) as err:
+        raise ParameterError(f"path must be a readable CSV file, got {str(path)!r}: {err}") from None
+    except UnicodeDecodeError as err:  # binary, or text in another encoding
+        raise ParameterError(f"path must be a CSV file of UTF-8 text, got {str(path)!r} (byte {err.start} "
+                             f"is not UTF-8)") from None
+    except (ValueError, OverflowError) as err:
         raise ParameterError(f"path must be a readable CSV file, got {str(path)!r}: {err}") from None
     parsed: dict[str, tuple[str, str | None]] = {}
     for header in raw.columns:

@@ -539,7 +539,7 @@ def check_seed(seed) -> int | None:
     return int(seed)
 
 
-def _check_run_size(material, res, options: dict) -> None:
+def check_run_size(res, options: dict) -> None:
     """Refuse, before any statics, a cascade whose history would not fit (see check_history_memory)."""
     duration = require_positive("duration", options.get("duration", 2e-3), "s")
     interval = options.get("sample_interval", 1e-5)
@@ -569,7 +569,7 @@ def replay(material, end_distance: float, twist: float = 0.0, *,
 
     lam = _lambda(material, min_fragment_length)
     res = resolve(material, lam, n_elements, dt, fracture_model)
-    _check_run_size(material, res, options)
+    check_run_size(res, options)
     if material.critical_stress is not None:  # a twist past torsional yield breaks the rod unbent
         check_twist_below_yield(material, twist, material.critical_stress, criterion)
     eq = loaded_equilibrium(material, end_distance, twist, n_elements=res.n_elements, criterion=criterion)
@@ -590,7 +590,7 @@ def predict(material, twist: float = 0.0, *, critical_stress: float | None = Non
 
     lam = _lambda(material, min_fragment_length)
     res = resolve(material, lam, n_elements, dt, fracture_model)
-    _check_run_size(material, res, options)
+    check_run_size(res, options)
     end_distance, eq = fracture_end_distance(material, critical_stress, twist, criterion=criterion,
                                              n_elements=res.n_elements)
     result = run_cascade(eq.rod, eq.boundary, "replay", lam, criterion=criterion, dt=res.dt,

@@ -16,7 +16,7 @@ from typing import Optional
 import typer
 
 from .material import ParameterError, preset
-from .units import parse_quantity
+from .units import parse_integer, parse_quantity, require_scalar, shown
 
 try:  # Python >= 3.11
     import tomllib
@@ -95,7 +95,17 @@ def load_config(path: Optional[Path]) -> dict:
         raise UserError(f"config file not found: {path}") from None
     except tomllib.TOMLDecodeError as exc:
         raise UserError(f"config file {path} is not valid TOML: {exc}") from None
-    return {str(k).replace("_", "-"): v for k, v in data.items()}
+    except UnicodeDecodeError as exc:  # binary or not UTF-8 (TOML is UTF-8 text)
+        raise UserError(f"config file {path} is not UTF-8 text (byte {exc.start}), so not TOML") from None
+    except (ValueError, RecursionError) as exc:  # e.g. an integer beyond Python's 4300 digits
+        raise UserError(f"config file {path} is not valid TOML: {exc}") from None
+    config, keys = {}, {}
+    for key, value in data.items():
+        name = str(key).replace("_", "-")
+        if name in config:
+            raise UserError(f"config file {path}: {keys[name]!r} and {key!r} are the same setting; give it once")
+        config[name], keys[name] = value, key
+    return config
 
 
 def resolve(spec: dict[str, Setting], given: dict, config: dict) -> dict:
@@ -115,12 +125,14 @@ def resolve(spec: dict[str, Setting], given: dict, config: dict) -> dict:
 def convert(name: str, setting: Setting, value) -> object:
     """One setting's value as the Python object the API wants (SI float, int, str, bool)."""
     label = f"--{name}"
+    if setting.kind in ("str", "bool", "elements"):
+        require_scalar(value, label, "a string" if setting.kind == "str" else "a single value")
     if setting.kind == "str":
         return str(value)
     if setting.kind == "bool":
         if isinstance(value, bool):
             return value
-        raise UserError(f"{label} must be true or false, got {value!r}")
+        raise UserError(f"{label} must be true or false, got {shown(value)}")
     if setting.kind == "elements":
         from .resolution import parse_elements
 
@@ -128,14 +140,10 @@ def convert(name: str, setting: Setting, value) -> object:
             return parse_elements(value)
         except ParameterError as exc:
             raise UserError(f"{label}: {exc}") from None
+        except (ArithmeticError, ValueError, TypeError):  # inf, or an int too long to show
+            raise UserError(f"{label} must be 'auto' or an integer >= 2, got {shown(value)}") from None
     if setting.kind == "int":
-        try:
-            number = float(value)
-        except (TypeError, ValueError):
-            raise UserError(f"{label} must be an integer, got {value!r}") from None
-        if not number.is_integer():
-            raise UserError(f"{label} must be an integer, got {value!r}")
-        return int(number)
+        return parse_integer(value, label)
     return parse_quantity(value, setting.kind, label)
 
 
@@ -435,57 +443,163 @@ def _point_value(name: str, value):
     return parse_quantity(value, kind, name)
 
 
+def _config_table(config: dict, section: str) -> dict:
+    """A [section] of a sweep config as {setting: value} (dashes as underscores); UserError unless a table."""
+    table = config.get(section, {})
+    if not isinstance(table, dict):
+        raise UserError(f"sweep config: {section} must be a table ([{section}] followed by name = value "
+                        f"lines), got {section} = {_short(table)}")
+    out = {}
+    for key, value in table.items():
+        name = str(key).replace("-", "_")
+        if name in out:
+            raise UserError(f"sweep config: [{section}] sets {name} twice; give it once")
+        out[name] = value
+    return out
+
+
+def _config_integer(config: dict, name: str, default: int, low: int) -> int:
+    """A top-level integer of a sweep config (samples, seed): UserError unless an integer >= low."""
+    value = config.get(name, default)
+    if isinstance(value, bool) or not isinstance(value, int) or not low <= value < 2 ** 63:
+        raise UserError(f"sweep config: {name} must be an integer >= {low}, got {_short(value)}")
+    return value
+
+
+def _short(value, limit: int = 60) -> str:
+    """repr(value), cut to about limit characters for one-line messages (units.shown)."""
+    from .units import shown
+
+    return shown(value, limit)
+
+
+def _axis_size(name: str, values) -> int:
+    """How many values a [grid] entry gives, without building them ('a:b:n' gives n)."""
+    if isinstance(values, list):
+        return len(values)
+    if not isinstance(values, str) or POINT_KINDS.get(name) in (None, "str", "bool", "int"):
+        return 1
+    parts = values.strip().split(":")
+    if len(parts) == 3:
+        count = parts[2].strip()
+        if count.isdigit():
+            return int(count) if len(count) < 19 else 10 ** 19
+        return 1  # parse_range reports the bad count
+    return max(1, sum(1 for part in values.split(",") if part.strip()))
+
+
+def _describe(point: dict, names) -> str:
+    """' (name=value, ...)' of a point's varying settings, or '' when none vary."""
+    shown = [f"{k}={point[k]:.6g}" if isinstance(point[k], float) else f"{k}={point[k]}"
+             for k in names if k in point]
+    return f" ({', '.join(shown)})" if shown else ""
+
+
 def sweep_points(config: dict) -> list[dict]:
     """The points of a sweep config: protocol, [grid] axes (lists or 'a:b:n' ranges), [fixed]
-    settings, samples per grid point with [distributions] (normal/lognormal/uniform/fixed) and a seed."""
-    from .sweep import ensemble_points, grid_points
+    settings, samples per grid point with [distributions] (normal/lognormal/uniform/fixed) and a seed.
+
+    The whole config is checked before any point is built or run: the sections' types, samples
+    (an integer >= 1) and seed (>= 0), the protocol, the number of points (at most
+    sweep.MAX_POINTS, estimated before the grid is built) and every distinct point's settings
+    (protocols.validate_point: the material, the protocol's required settings, ranges);
+    UserError naming the first problem."""
+    import math
+
+    from .protocols import PROTOCOLS, validate_point
+    from .sweep import check_point_count, ensemble_points, grid_points
     from .units import parse_range
 
     config = {str(k).replace("-", "_"): v for k, v in config.items()}
     unknown = sorted(set(config) - set(SWEEP_SECTIONS))
     if unknown:
         raise UserError(f"sweep config: unknown key(s) {', '.join(unknown)}; valid: {', '.join(SWEEP_SECTIONS)}")
-    axes = {"protocol": [str(config.get("protocol", "twist"))]}
-    for name, values in dict(config.get("grid", {})).items():
-        name = name.replace("-", "_")
+    protocol = config.get("protocol", "twist")
+    if not isinstance(protocol, str) or protocol not in PROTOCOLS:
+        raise UserError(f"sweep config: protocol must be one of {', '.join(map(repr, PROTOCOLS))}, "
+                        f"got {_short(protocol)}")
+    samples = _config_integer(config, "samples", 1, 1)
+    seed = _config_integer(config, "seed", 0, 0)
+    grid, fixed = _config_table(config, "grid"), _config_table(config, "fixed")
+    distribution_specs = _config_table(config, "distributions")
+    both = sorted(set(grid) & set(fixed))
+    if both:
+        raise UserError(f"sweep config: {', '.join(both)} in both [grid] and [fixed]; give each setting once")
+    ensemble = samples > 1 or bool(distribution_specs)
+    sizes = {name: _axis_size(name, values) for name, values in grid.items()}
+    detail = " x ".join([f"{n} {name}" for name, n in sizes.items()] + ([f"{samples} samples"] if ensemble else []))
+    try:
+        check_point_count(math.prod(sizes.values()) * (samples if ensemble else 1), detail)
+    except ParameterError as exc:
+        raise UserError(f"sweep config: {exc}") from None
+    axes = {"protocol": [protocol]}
+    for name, values in grid.items():
         if isinstance(values, str) and POINT_KINDS.get(name) not in (None, "str", "bool", "int"):
             axes[name] = parse_range(values, POINT_KINDS[name], name)
         else:
             axes[name] = [_point_value(name, v) for v in (values if isinstance(values, list) else [values])]
-    for name, value in dict(config.get("fixed", {})).items():
-        axes[name.replace("-", "_")] = [_point_value(name.replace("-", "_"), value)]
+    for name, value in fixed.items():
+        axes[name] = [_point_value(name, value)]
     points = grid_points(**axes)
     distributions = {}
-    for name, spec in dict(config.get("distributions", {})).items():
-        name = name.replace("-", "_")
+    for name, spec in distribution_specs.items():
         if not isinstance(spec, list) or not spec:
             raise UserError(f"sweep config: distribution of {name} must be a list like ['normal', mean, sd]")
         distributions[name] = (str(spec[0]), *(_point_value(name, v) for v in spec[1:]))
-    samples = int(config.get("samples", 1))
-    if samples > 1 or distributions:
-        points = ensemble_points(points, samples, int(config.get("seed", 0)), distributions)
+    if ensemble:
+        points = ensemble_points(points, samples, seed, distributions)
+    varying = [name for name in grid if sizes[name] > 1] + sorted(distributions) + (["sample"] if ensemble else [])
+    checked = set()
+    for point in points:  # each distinct setting once (ensemble samples differ only in their seed)
+        signature = json.dumps({k: v for k, v in point.items() if k not in ("index", "sample", "seed")},
+                               sort_keys=True, default=str)
+        if signature in checked:
+            continue
+        checked.add(signature)
+        try:
+            validate_point(point)
+        except ParameterError as exc:
+            raise UserError(f"sweep config: point {point['index']}{_describe(point, varying)}: {exc}") from None
     return points
 
 
 @app.command()
 def sweep(
-    config: Path = typer.Argument(..., help="TOML sweep: protocol, [grid], [fixed], samples, seed, [distributions]"),
+    config: Path = typer.Argument(..., help="TOML sweep: protocol, samples, seed and the tables grid, fixed, distributions"),
     out: Path = Opt(..., "--out", help="output folder (rerun the same command to resume)"),
     workers: Optional[int] = Opt(None, help="local worker processes (default: all cores)"),
     scheduler: Optional[str] = Opt(None, help="Dask scheduler address, e.g. tcp://host:8786"),
+    retry_errors: bool = Opt(False, "--retry-errors", help="run the points recorded as errors again (finished points are kept)"),
     as_json: bool = Opt(False, "--json", help="print a machine-readable summary"),
 ) -> None:
-    """Any protocol over a grid and/or seeded ensemble, resumable; results.csv/parquet in --out."""
-    from .sweep import run_sweep
+    """Any protocol over a grid and/or seeded ensemble, resumable; results.csv/parquet in --out.
 
-    points = sweep_points(load_config(config))
-    table = run_sweep("rodbreak.protocols:run_point", points, out, workers=workers,
-                      scheduler=scheduler, progress=not as_json)
+    The whole config is checked before any point runs (bad input: exit code 2).
+    Points that failed give exit code 1, the table written: --retry-errors runs just those again.
+    Ctrl-C (exit code 130) keeps the finished points: rerun the same command to resume."""
+    from .sweep import run_sweep, saved_points
+
+    try:
+        points = sweep_points(load_config(config))
+        table = run_sweep("rodbreak.protocols:run_point", points, out, workers=workers,
+                          scheduler=scheduler, progress=not as_json, retry_errors=retry_errors)
+    except KeyboardInterrupt:
+        done, total = saved_points(out)
+        typer.echo(f"rodbreak: interrupted: {done} of {total} points are saved in {out}; rerun the same "
+                   "command to resume" if total else "rodbreak: interrupted before any point ran", err=True)
+        raise SystemExit(130) from None
     ok = table["status"] == "ok"
-    payload = {"points": len(table), "ok": int(ok.sum()), "errors": int((~ok).sum()),
+    failed = table.loc[table["status"] == "error", "error"]
+    payload = {"points": len(table), "ok": int(ok.sum()), "errors": len(failed),
                "table": str(out / "results.csv"), "mean_fragments": float(table.loc[ok, "n_fragments"].mean())
                if ok.any() else None}
     emit(payload, as_json, "rodbreak sweep")
+    if len(failed):
+        first = (str(failed.iloc[0]).strip().splitlines() or ["unknown error"])[0]
+        first = first if len(first) <= 200 else first[:197] + "..."
+        typer.echo(f"rodbreak: {len(failed)} of {len(table)} points failed (first: {first}); "
+                   f"rerun with --retry-errors to run them again (table: {out / 'results.csv'})", err=True)
+        raise SystemExit(1)
 
 
 @app.command("phase-diagram")
@@ -657,9 +771,13 @@ def print_convergence(report) -> None:
 
 
 def _at_least_one(name: str, value: int) -> int:
-    """An integer option that must be >= 1."""
+    """An integer option (a sample count) that must be >= 1 and at most sweep.MAX_POINTS."""
+    from .sweep import MAX_POINTS
+
     if value < 1:
         raise UserError(f"{name} must be an integer >= 1, got {value}")
+    if value > MAX_POINTS:
+        raise UserError(f"{name} must be at most {MAX_POINTS:,} (the limit of points per sweep), got {value:,}")
     return value
 
 
@@ -682,21 +800,42 @@ def main(argv: list[str] | None = None) -> int:
     try:
         with warnings.catch_warnings():
             warnings.showwarning = one_line
-            app(args=argv, standalone_mode=False)
+            code = app(args=argv, standalone_mode=False)
     except (UserError, ParameterError, StaticsError, SimulationError) as exc:
         return _fail(str(exc))
     except OSError as exc:
         return _fail(f"{exc.strerror or exc}: {exc.filename}" if exc.filename else str(exc))
     except SystemExit as exc:  # typer.Exit inside commands
         return int(exc.code or 0)
+    except KeyboardInterrupt:  # Ctrl-C outside typer's own handling (e.g. while it starts)
+        return _interrupted()
     except Exception as exc:  # click's usage errors (typer may vendor click) and the unexpected
-        if hasattr(exc, "show") and isinstance(getattr(exc, "exit_code", None), int):
-            exc.show()
-            return exc.exit_code
+        if hasattr(exc, "format_message") and isinstance(getattr(exc, "exit_code", None), int):
+            if STATE["verbose"] and hasattr(exc, "show"):
+                exc.show()  # the usage text as well
+            return _usage_error(exc)
         if type(exc).__name__ == "Abort":
-            return 130
+            return _interrupted()
         raise
-    return 0
+    if code == 130:  # typer turns Ctrl-C (KeyboardInterrupt) into Exit(130) and returns its code
+        return _interrupted()
+    return int(code) if isinstance(code, int) else 0
+
+
+def _usage_error(exc) -> int:
+    """A command-line usage error (unknown option, wrong option type) as one line; click's exit code (2)."""
+    context = getattr(exc, "ctx", None)
+    where = (f" in {context.info_name}" if context is not None and context.parent is not None else "")
+    message = " ".join(str(exc.format_message()).split())
+    if message:  # (no arguments at all: the help was printed, nothing to add)
+        typer.echo(f"rodbreak: error{where}: {message}; see --help", err=True)
+    return int(exc.exit_code)
+
+
+def _interrupted() -> int:
+    """Ctrl-C: one line on stderr and exit code 130 (128 + SIGINT)."""
+    typer.echo("rodbreak: interrupted; finished work is saved: rerun the same command to resume", err=True)
+    return 130
 
 
 def _fail(message: str) -> int:

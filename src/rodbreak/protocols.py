@@ -233,4 +233,81 @@ def run_point(params: dict) -> dict:
             "fracture_model": result.settings.get("fracture_model")}
 
 
-__all__ = ["TwistThenBend", "Quench", "Release", "ReleaseResult", "run_point"]
+PROTOCOLS = ("twist", "quench")
+
+
+def validate_point(params: dict) -> None:
+    """Check one point's settings as run_point reads them, without running it (no statics or
+    dynamics, well under a millisecond): ParameterError naming the first bad or missing setting.
+    What only the run can tell (e.g. a rod that buckles away before it breaks) still fails there."""
+    try:
+        _validate_point(dict(params))
+    except ParameterError:
+        raise
+    except (TypeError, ValueError) as exc:
+        raise ParameterError(f"bad setting: {exc}") from None
+
+
+def _validate_point(params: dict) -> None:
+    """validate_point's checks, in run_point's order; params is consumed."""
+    from dataclasses import fields
+
+    from .cascade import check_run_size, check_seed
+    from .fracture import criterion_code
+    from .statics import check_end_distance, check_twist, check_twist_below_yield
+
+    for label in ("index", "sample"):
+        params.pop(label, None)
+    protocol = params.pop("protocol", "twist")
+    if protocol not in PROTOCOLS:
+        raise ParameterError(f"protocol must be one of {', '.join(map(repr, PROTOCOLS))}, got {protocol!r}")
+    material = preset(params.pop("material", "spaghetti"), **{k: params.pop(k) for k in MATERIAL_KEYS if k in params})
+    options = {k: params.pop(k) for k in CASCADE_KEYS if k in params}
+    require_positive("duration", options.get("duration", 2e-3), "s")
+    for name in ("strength_disorder", "shape_disorder"):
+        require_nonnegative(name, options.get(name, 0.0))
+    if not isinstance(options.get("freeze_fragments", True), (bool, np.bool_)):
+        raise ParameterError(f"freeze_fragments must be true or false, got {options['freeze_fragments']!r}")
+    seed = params.pop("seed", None)
+    check_seed(None if seed is None else int(seed))
+    model = fracture_model(params.pop("fracture_model", None),
+                           **{k: float(params.pop(k)) for k in MODEL_KEYS[1:] if k in params})
+    n_elements = parse_elements(params.pop("n_elements", "auto"))
+    criterion = params.pop("criterion", "paper")
+    criterion_code(criterion)
+    twist = check_twist(params.pop("twist", 0.0))
+    if protocol == "twist":
+        end_distance, sigma_c = params.pop("end_distance", None), params.pop("sigma_c", None)
+        if end_distance is not None and sigma_c is not None:
+            raise ParameterError("give end_distance (replay) or sigma_c (predict), not both")
+        if end_distance is not None:
+            check_end_distance(end_distance, material.length)
+            sigma = material.critical_stress
+        else:
+            sigma = critical_stress_value(sigma_c, material)
+        if material.min_fragment_length is None:
+            raise ParameterError("min_fragment_length must be given (>= 0 m): the material has none")
+        lam = material.min_fragment_length
+    else:
+        if params.get("speed") is None:
+            raise ParameterError("protocol 'quench' needs a speed (e.g. speed = '3 mm/s' in [grid] or [fixed])")
+        speed = require_positive("speed", params.pop("speed"), "m/s")
+        defaults = {f.name: f.default for f in fields(Quench)}
+        extra = {k: float(params.pop(k)) for k in ("lambda0", "v0", "lead_periods") if k in params}
+        require_nonnegative("lead_periods", extra.get("lead_periods", defaults["lead_periods"]))
+        lam = float(quench_fragment_length(speed, extra.get("lambda0", defaults["lambda0"]),
+                                           extra.get("v0", defaults["v0"])))
+        if lam >= material.length:
+            raise ParameterError(f"speed {speed:g} m/s gives a minimum fragment length lambda(v) = {lam:g} m, "
+                                 f"not below the rod length {material.length:g} m: use a higher speed")
+        sigma = critical_stress_value(params.pop("sigma_c", None), material)
+    if sigma is not None:
+        check_twist_below_yield(material, twist, sigma, criterion)
+    check_run_size(resolve(material, lam, n_elements, options.get("dt"), model, warn=False), options)
+    if params:
+        raise ParameterError(f"unknown settings {sorted(params)}; valid: protocol, material, "
+                             f"{', '.join(MATERIAL_KEYS + CASCADE_KEYS + MODEL_KEYS)}, seed, n_elements, "
+                             "criterion, twist, end_distance, sigma_c, speed, lambda0, v0, lead_periods")
+
+
+__all__ = ["TwistThenBend", "Quench", "Release", "ReleaseResult", "run_point", "validate_point", "PROTOCOLS"]

@@ -18,6 +18,10 @@ extends the sweep (only the new points run); anything else is refused with a Swe
 so that one folder never mixes two sweeps. One run_sweep at a time may use a folder (POSIX
 lock).
 
+Limits: grid_points and ensemble_points refuse more than MAX_POINTS points before building
+them; a Dask address must be 'scheme://host:port' and answer within SCHEDULER_TIMEOUT
+seconds (SchedulerError, before out_dir is touched for tcp addresses).
+
 Point keys ``index`` and ``sample`` are labels: they go into the table but are neither
 passed to the task nor part of the key. ``seed`` (from ensembles) is a parameter. Keys hash
 values exactly: 1 and 1.0 are different points.
@@ -69,6 +73,12 @@ TABLE_NAMES = ("results.csv", "results.parquet")
 DISTRIBUTIONS = ("normal", "lognormal", "uniform", "fixed")
 MANIFEST_FORMAT = 1
 TEMPORARY_TAG = "rodbreak-partial"
+#: most points one sweep may have (grid_points, ensemble_points and `rodbreak sweep` refuse more,
+#: before building anything): each point costs memory, a record file and a manifest entry
+MAX_POINTS = 1_000_000
+#: seconds to wait for a Dask scheduler to answer before giving up
+SCHEDULER_TIMEOUT = 10.0
+DASK_SCHEMES = ("tcp", "tls", "ws", "wss", "ucx", "inproc")
 
 Task = Callable[[dict], dict]
 Record = dict[str, Any]
@@ -77,6 +87,20 @@ OnRecord = Callable[[str, dict, Record], None]
 
 class SweepError(ParameterError):
     """out_dir holds a different sweep (other task or points) or is in use by another run."""
+
+
+class SchedulerError(ParameterError):
+    """The Dask scheduler address is malformed or no scheduler answers there."""
+
+
+def check_point_count(n_points: int, detail: str = "") -> int:
+    """n_points, or ParameterError if it exceeds MAX_POINTS (detail says where the count comes from)."""
+    if n_points > MAX_POINTS:
+        raise ParameterError(
+            f"the sweep would have {n_points:,} points{f' ({detail})' if detail else ''}, more than the "
+            f"limit of {MAX_POINTS:,} points per sweep; use fewer grid values or samples, or split it "
+            "into several sweeps (each with its own output folder)")
+    return n_points
 
 
 # --- points ---------------------------------------------------------------------------------
@@ -125,6 +149,8 @@ def grid_points(**axes: Iterable) -> list[dict]:
             raise ParameterError(f"grid axis {name} must be a list of values, got {axis!r}") from None
         if not values[name]:
             raise ParameterError(f"grid axis {name} must hold at least one value, got none")
+    check_point_count(math.prod(len(v) for v in values.values()),
+                      " x ".join(f"{len(v)} {name}" for name, v in values.items()))
     combos = itertools.product(*values.values())
     return [{"index": i, **dict(zip(values, combo))} for i, combo in enumerate(combos)]
 
@@ -205,6 +231,7 @@ def ensemble_points(base: Mapping | Sequence[Mapping], n_samples: int, seed: int
     bases = [base] if single else list(base)
     if not bases:
         raise ParameterError("base must be a dict or a non-empty list of dicts, got an empty list")
+    check_point_count(len(bases) * int(n_samples), f"{len(bases)} base point(s) x {int(n_samples)} samples")
     sequences = [root] if single else root.spawn(len(bases))
     points = []
     for base_point, base_sequence in zip(bases, sequences):
@@ -456,6 +483,16 @@ def collect_results(out_dir: str | os.PathLike) -> pd.DataFrame:
     return _table(_read_manifest(out_dir)["points"], out_dir / RESULTS_DIR)
 
 
+def saved_points(out_dir: str | os.PathLike) -> tuple[int, int]:
+    """(points with a saved record, points) of the sweep in out_dir; (0, 0) if it holds none yet."""
+    out_dir = Path(out_dir)
+    try:
+        keys = _read_manifest(out_dir)["keys"]
+    except (SweepError, OSError, ValueError, KeyError):
+        return 0, 0
+    return sum((out_dir / RESULTS_DIR / f"{key}.json").is_file() for key in keys), len(keys)
+
+
 def _parquet_frame(table: pd.DataFrame) -> pd.DataFrame:
     """The table with mixed-type object columns as text, which parquet can store."""
     table = table.copy()
@@ -575,18 +612,89 @@ def _run_local(todo: list[tuple[str, dict]], path: str, workers: int, retries: i
         _run_isolated(key, params, path, retries, on_record)
 
 
+def _split_address(address: str) -> tuple[str, str, int | None]:
+    """(scheme, host, port) of a scheduler address 'scheme://host:port' (scheme tcp if left out)."""
+    scheme, sep, location = address.partition("://")
+    if not sep:
+        scheme, location = "tcp", address
+    if scheme in ("inproc", "ucx"):
+        return scheme, location, None
+    host, colon, port = location.rpartition(":")
+    host = host[1:-1] if host.startswith("[") and host.endswith("]") else host  # [IPv6]
+    if not colon or not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise ValueError("host:port")
+    return scheme, host, int(port)
+
+
+def check_scheduler(scheduler: Any) -> Any:
+    """The scheduler as run_sweep takes it (an address string is stripped and its form checked),
+    or SchedulerError for an address that is not 'scheme://host:port' with a Dask scheme."""
+    if scheduler is None:
+        return None
+    if not isinstance(scheduler, str):
+        from distributed import Client
+        if isinstance(scheduler, Client) or hasattr(scheduler, "scheduler_address"):
+            return scheduler
+        raise SchedulerError(f"scheduler must be an address like 'tcp://host:8786', a dask.distributed "
+                             f"Client or a cluster object, got {scheduler!r}")
+    address = scheduler.strip()
+    scheme = address.partition("://")[0] if "://" in address else "tcp"
+    try:
+        if scheme not in DASK_SCHEMES:
+            raise ValueError("scheme")
+        _split_address(address)
+    except ValueError:
+        raise SchedulerError(f"scheduler must be a Dask address like 'tcp://host:8786' (schemes: "
+                             f"{', '.join(DASK_SCHEMES)}), got {scheduler!r}") from None
+    return address
+
+
+def _probe_scheduler(address: str, timeout: float) -> None:
+    """SchedulerError at once if nothing listens at a tcp address (refused, unknown host) or after timeout."""
+    scheme, host, port = _split_address(address)
+    if scheme != "tcp":
+        return
+    try:
+        socket.create_connection((host, port), timeout=timeout).close()
+    except OSError as exc:
+        reason = f"no answer within {timeout:g} s" if isinstance(exc, TimeoutError) else (exc.strerror or str(exc))
+        raise SchedulerError(f"cannot reach the Dask scheduler at {address}: {reason}; check the address "
+                             "and that the scheduler is running") from None
+
+
+def _abandon_client(exc: BaseException) -> None:
+    """Mark the Client whose constructor raised exc as closed, so that its __del__ does not wait
+    (twice the timeout) and print a traceback at exit."""
+    from distributed import Client
+    tb = exc.__traceback__
+    while tb is not None:
+        client = tb.tb_frame.f_locals.get("self")
+        if isinstance(client, Client):
+            with contextlib.suppress(Exception):
+                client._loop_runner.stop()
+            with contextlib.suppress(Exception):
+                client.status = "closed"
+            return
+        tb = tb.tb_next
+
+
 @contextlib.contextmanager
 def _dask_client(scheduler: Any) -> Iterator[Any]:
     """A dask.distributed Client for an address, a cluster object or a Client (used as is)."""
     from distributed import Client
+    scheduler = check_scheduler(scheduler)
     if isinstance(scheduler, Client):
         yield scheduler
-    elif isinstance(scheduler, str) or hasattr(scheduler, "scheduler_address"):
-        with Client(scheduler, set_as_default=False) as client:
-            yield client
-    else:
-        raise ParameterError(f"scheduler must be an address like 'tcp://host:8786', a dask.distributed "
-                             f"Client or a cluster object, got {scheduler!r}")
+        return
+    address = scheduler if isinstance(scheduler, str) else scheduler.scheduler_address
+    try:
+        client = Client(scheduler, set_as_default=False, timeout=SCHEDULER_TIMEOUT)
+    except (OSError, ValueError, TypeError) as exc:  # TimeoutError is an OSError
+        _abandon_client(exc)
+        raise SchedulerError(f"cannot connect to the Dask scheduler at {address}: "
+                             f"{str(exc).splitlines()[0] if str(exc) else type(exc).__name__}") from None
+    with client:
+        yield client
 
 
 def _run_dask(todo: list[tuple[str, dict]], path: str, scheduler: Any, retries: int, on_record: OnRecord) -> None:
@@ -651,13 +759,18 @@ def run_sweep(task: str | Task, points: Iterable[Mapping] | pd.DataFrame, out_di
     retries: further tries of a point whose task raises before it is recorded with status
     "error". Points running when a local worker process dies are re-run one at a time, each
     in a process of its own, up to retries + 1 times (on Dask, the scheduler's
-    allowed-failures decides: KilledWorker). retry_errors=True re-runs points recorded as errors.
+    allowed-failures decides: KilledWorker). retry_errors=True re-runs only the points recorded
+    as errors (the finished ones are kept). A scheduler address must be 'scheme://host:port'
+    and answer within SCHEDULER_TIMEOUT seconds (else SchedulerError, before any point runs).
     workers=1 runs in this process, so a task that crashes the process ends the sweep there.
     Returns (and writes to out_dir/results.csv and .parquet) one row per point: index,
     parameters, results (a result named like a parameter gets the prefix "result_"), key,
     status ("ok" or "error"), error (the exception's type and message), wall_time [s].
     """
     path = task_path(task)
+    scheduler = check_scheduler(scheduler)
+    if isinstance(scheduler, str):  # fail fast, before out_dir is touched, if nothing listens there
+        _probe_scheduler(scheduler, SCHEDULER_TIMEOUT)
     points = _normalise_points(points)
     if workers is None:
         workers = _default_workers()
@@ -665,6 +778,8 @@ def run_sweep(task: str | Task, points: Iterable[Mapping] | pd.DataFrame, out_di
         raise ParameterError(f"workers must be an integer >= 1 (or None for all CPUs), got {workers!r}")
     if isinstance(retries, bool) or not isinstance(retries, (int, np.integer)) or retries < 0:
         raise ParameterError(f"retries must be an integer >= 0, got {retries!r}")
+    if not isinstance(retry_errors, (bool, np.bool_)):
+        raise ParameterError(f"retry_errors must be True or False, got {retry_errors!r}")
     out_dir = Path(out_dir)
     results_dir = out_dir / RESULTS_DIR
     results_dir.mkdir(parents=True, exist_ok=True)
@@ -702,4 +817,5 @@ def run_sweep(task: str | Task, points: Iterable[Mapping] | pd.DataFrame, out_di
 
 
 __all__ = ["grid_points", "list_points", "ensemble_points", "run_sweep", "collect_results", "point_key",
-           "task_path", "load_task", "execute", "write_atomic", "SweepError", "DISTRIBUTIONS"]
+           "task_path", "load_task", "execute", "write_atomic", "SweepError", "SchedulerError", "DISTRIBUTIONS",
+           "MAX_POINTS", "SCHEDULER_TIMEOUT", "check_point_count", "check_scheduler", "saved_points"]

@@ -1,13 +1,35 @@
-"""Units at the edges: quantities like "24 cm", "270 deg", "3 mm/s", "19 MPa" parsed with pint to SI floats."""
+"""Units at the edges: quantities like "24 cm", "270 deg", "3 mm/s", "19 MPa" parsed with pint to SI floats.
+
+The one input layer for flags, config values and CSV header units: whatever a user types either
+becomes a finite SI float or a ParameterError of one line naming the setting. Exponents are
+bounded before pint evaluates anything (pint computes ``9**9**9`` exactly, with Python integers),
+scaled ratios keep their factor ("2 percent" is 0.02), and a plain number for an angle is radians.
+"""
 
 from __future__ import annotations
 
 import math
+import numbers
+import tokenize
 from functools import lru_cache
+from io import BytesIO
 
 import pint
 
 from .material import ParameterError
+
+#: longest quantity text (characters) and number literal (characters) accepted
+MAX_TEXT = 200
+MAX_NUMBER_CHARS = 40
+#: largest power a unit may be raised to ('kg*m^2' needs 2)
+MAX_UNIT_EXPONENT = 100
+#: most values a 'start:stop:count' range may hold
+MAX_RANGE_COUNT = 100_000
+#: largest magnitude of a plain number taken as an angle in radians
+MAX_PLAIN_RADIANS = 2.0 * math.pi
+#: kinds whose quantities must carry exactly this power of radian ('2 percent' is no angle,
+#: '0.3 rad' no Poisson ratio, '10 Hz' no angular frequency)
+RADIAN_POWER = {"angle": 1, "frequency": 1, "dimensionless": 0}
 
 #: the SI unit each kind of setting is converted to, and an example for error messages
 DIMENSIONS = {
@@ -37,32 +59,245 @@ def _a(kind: str) -> str:
     return ("an " if words[0] in "aeiou" else "a ") + words
 
 
-def parse_quantity(value, kind: str, name: str) -> float:
-    """value (a number, taken as SI, or a string with units) as a float in the SI unit of kind."""
-    unit, example = DIMENSIONS[kind]
+def shown(value, limit: int = 60) -> str:
+    """repr(value) cut to limit characters, for one-line messages (safe for integers of any size)."""
+    try:
+        text = repr(value)
+    except ValueError:  # an int beyond Python's digit limit for str(), or a list holding one
+        if isinstance(value, int):
+            return f"an integer of about {int(value.bit_length() * math.log10(2))} digits"
+        return f"a {type(value).__name__} holding an integer too long to show"
+    text = text.replace("\n", "\\n").replace("\r", "\\r")
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
+def require_scalar(value, name: str, what: str = "a single value") -> None:
+    """ParameterError naming name where value is a list or a table (a TOML array or inline table)
+    where one value is expected."""
+    if isinstance(value, dict):
+        raise ParameterError(f"{name} must be {what}, got a table {shown(value)}")
+    if isinstance(value, (list, tuple, set, frozenset)):
+        raise ParameterError(f"{name} must be {what}, got a list {shown(value)}")
+
+
+def parse_integer(value, name: str) -> int:
+    """value (an int, a whole float or a string of one, |value| < 2**63) as an int, exactly; a
+    ParameterError naming name for anything else (bools, 2.7, 'abc', lists, 1e400)."""
+    bad = f"{name} must be an integer"
+    require_scalar(value, name, "an integer")
+    number = None
     if isinstance(value, bool):
-        raise ParameterError(f"{name} must be {_a(kind)} such as '{example}', got {value!r}")
-    if isinstance(value, (int, float)):
-        number = float(value)
-    else:
-        text = str(value).strip()
+        pass
+    elif isinstance(value, numbers.Integral):
+        number = int(value)
+    elif isinstance(value, (numbers.Real, str)):
+        text = value.strip() if isinstance(value, str) else None
+        if text is not None and len(text) > MAX_NUMBER_CHARS:
+            raise ParameterError(f"{bad}, got {shown(value)} (longer than {MAX_NUMBER_CHARS} characters)")
         try:
-            quantity = registry().Quantity(text)
-        except Exception:
-            raise ParameterError(f"{name} must be {_a(kind)} such as '{example}', "
-                                 f"got {text!r} (not a number with units)") from None
-        if not isinstance(quantity, pint.Quantity):
-            number = float(quantity)
-        elif quantity.unitless:
-            number = float(quantity.magnitude)  # a plain number is SI
-        else:
+            number = int(text) if text is not None else None
+        except ValueError:
+            number = None
+        if number is None:
             try:
-                number = float(quantity.to(unit or "").magnitude)
-            except pint.DimensionalityError:
-                raise ParameterError(f"{name} must be {_a(kind)} such as '{example}', "
-                                     f"got {text!r} (units of {quantity.dimensionality})") from None
+                real = float(text if text is not None else value)
+            except (OverflowError, ValueError, TypeError):
+                real = math.nan
+            number = int(real) if math.isfinite(real) and real.is_integer() else None
+    if number is None:
+        raise ParameterError(f"{bad}, got {shown(value)}")
+    if not -2 ** 63 <= number < 2 ** 63:
+        raise ParameterError(f"{bad} in [-2**63, 2**63), got {shown(value)}")
+    return number
+
+
+class _Unbounded(Exception):
+    """An expression pint would evaluate to something huge, tiny or slow (the reason as message)."""
+
+
+class _Estimate:
+    """What pint would compute for a sub-expression, in floats: value (units counted as 1, so
+    overflows show at once, never an exact huge int) and power (a bound on the unit exponents)."""
+
+    __slots__ = ("value", "power")
+
+    def __init__(self, value: float, power: float = 0.0):
+        self.value = value
+        self.power = power
+
+
+def _estimate_token(token) -> _Estimate:
+    """The estimate of one token of pint's expression tree (a number or a name)."""
+    text = token.string
+    if token.type == tokenize.NUMBER:
+        if len(text) > MAX_NUMBER_CHARS:
+            raise _Unbounded(f"has a number longer than {MAX_NUMBER_CHARS} characters")
+        return _Estimate(float(text))  # ValueError where pint's int()/float() fail as well
+    if token.type == tokenize.NAME:
+        if text.lower() in ("inf", "infinity", "nan"):
+            return _Estimate(float(text))
+        return _Estimate(1.0, 0.0 if text == "dimensionless" else 1.0)
+    raise ValueError(f"unexpected token {text!r}")
+
+
+def _estimate_power(base: _Estimate, exponent: _Estimate) -> _Estimate:
+    """base ** exponent, refused where pint's result would overflow, underflow to zero or raise a
+    unit beyond MAX_UNIT_EXPONENT (pint would compute 9**387420489 exactly, for minutes)."""
+    if exponent.power:
+        raise ValueError("units in an exponent")
+    y, x = exponent.value, base.value
+    if not math.isfinite(y):
+        raise _Unbounded("has a non-finite exponent")
+    power = base.power * abs(y)
+    if power > MAX_UNIT_EXPONENT:
+        raise _Unbounded(f"raises a unit to a power beyond {MAX_UNIT_EXPONENT}")
+    try:
+        value = x ** y if (x >= 0.0 or y.is_integer()) else abs(x) ** y
+    except OverflowError:
+        raise _Unbounded("is too large (a power overflows)") from None
+    if math.isinf(value) and math.isfinite(x):
+        raise _Unbounded("is too large (a power overflows)")
+    if value == 0.0 and x != 0.0:
+        raise _Unbounded("is too small (a power underflows to zero)")
+    return _Estimate(value, power)
+
+
+def _divide(a: _Estimate, b: _Estimate) -> _Estimate:
+    return _Estimate(a.value / b.value, a.power + b.power)  # ZeroDivisionError as in pint
+
+
+def _remainder(a: _Estimate, b: _Estimate) -> _Estimate:
+    return _Estimate(math.fmod(a.value, b.value) if b.value else math.nan, max(a.power, b.power))
+
+
+def _sum(a: _Estimate, b: _Estimate) -> _Estimate:
+    return _Estimate(a.value + b.value, max(a.power, b.power))
+
+
+def _difference(a: _Estimate, b: _Estimate) -> _Estimate:
+    return _Estimate(a.value - b.value, max(a.power, b.power))
+
+
+def _product(a: _Estimate, b: _Estimate) -> _Estimate:
+    return _Estimate(a.value * b.value, a.power + b.power)
+
+
+#: the operators of pint's expression trees (pint_eval), applied to estimates
+_ESTIMATE_BINARY = {"**": _estimate_power, "^": _estimate_power, "*": _product, "": _product,
+                    "/": _divide, "//": _divide, "%": _remainder, "+": _sum, "-": _difference,
+                    "+/-": _sum}
+_ESTIMATE_UNARY = {"+": lambda a: a, "-": lambda a: _Estimate(-a.value, a.power)}
+
+
+def _plain_tokens(text: str):
+    """Python's tokens of text (as pint's plain tokenizer), without the ENCODING token."""
+    for token in tokenize.tokenize(BytesIO(text.encode("utf-8")).readline):
+        if token.type != tokenize.ENCODING:
+            yield token
+
+
+def _expression_tree(text: str, ureg):
+    """pint's own expression tree of text (its preprocessing and tokenizer), or None where pint
+    cannot tokenize text either (it then refuses text itself, without evaluating anything)."""
+    from pint import pint_eval
+    from pint.util import string_preprocessor
+
+    try:
+        for process in getattr(ureg, "preprocessors", ()) or ():
+            text = process(text)
+        tokens = getattr(pint_eval, "tokenizer", _plain_tokens)
+        return pint_eval.build_eval_tree(tokens(string_preprocessor(text)))
+    except Exception:
+        return None
+
+
+def check_expression(text: str, name: str, ureg=None) -> None:
+    """Refuse, before pint evaluates it, a quantity or unit expression text that is over-long or whose
+    powers would be huge or non-finite (pint evaluates '9**9**9' exactly and hangs; '10**400 m'
+    overflows), tiny, or raise a unit beyond MAX_UNIT_EXPONENT: a ParameterError naming name."""
+    text = str(text)
+    if len(text) > MAX_TEXT:
+        raise ParameterError(f"{name}: {shown(text)} is too long (more than {MAX_TEXT} characters)")
+    tree = _expression_tree(text, ureg if ureg is not None else registry())
+    if tree is None:
+        return
+    try:
+        tree.evaluate(_estimate_token, _ESTIMATE_BINARY, _ESTIMATE_UNARY)
+    except _Unbounded as reason:
+        raise ParameterError(f"{name}: {shown(text)} {reason} (refused before evaluating it)") from None
+    except ZeroDivisionError:
+        raise ParameterError(f"{name}: {shown(text)} divides by zero") from None
+    except Exception:
+        raise ParameterError(f"{name}: {shown(text)} is not a number with units") from None
+
+
+def _radian_hint(kind: str, radians) -> str:
+    """Why a quantity with radian**radians is not of kind (RADIAN_POWER)."""
+    if kind == "angle":
+        return "a ratio, not an angle: give deg or rad, e.g. '2 pi rad'"
+    if kind == "frequency":
+        return "no radians: give rad/s (1 Hz = 2*pi rad/s)"
+    if kind == "dimensionless":
+        return "an angle, not a ratio"
+    return f"radian**{radians:g}, expected radian**{RADIAN_POWER[kind]}"
+
+
+def _parse_text(raw: str, kind: str, name: str, expected: str) -> tuple[float, bool]:
+    """(the SI float of a quantity string, whether it was a plain number without units)."""
+    text = raw.strip()
+    if not text:
+        raise ParameterError(f"{expected}, got an empty value")
+    ureg = registry()
+    check_expression(text, name, ureg)
+    try:
+        quantity = ureg.Quantity(text)
+    except Exception:
+        raise ParameterError(f"{expected}, got {shown(text)} (not a number with units)") from None
+    unit = DIMENSIONS[kind][0] or "dimensionless"
+    try:
+        if not isinstance(quantity, pint.Quantity):
+            return float(quantity), True
+        if quantity.units == ureg.dimensionless:
+            return float(quantity.magnitude), True  # a plain number is SI
+        number = float(quantity.to(unit).magnitude)  # '2 percent' -> 0.02, '1 mm/m' -> 0.001
+        radians = (dict(quantity.to_root_units().unit_items()).get("radian", 0)
+                   if kind in RADIAN_POWER else None)
+    except pint.DimensionalityError:
+        raise ParameterError(f"{expected}, got {shown(text)} (units of {quantity.dimensionality})") from None
+    except (ArithmeticError, ValueError, TypeError):
+        raise ParameterError(f"{expected}, got {shown(text)} (out of range)") from None
+    if radians is not None and radians != RADIAN_POWER[kind]:
+        raise ParameterError(f"{expected}, got {shown(text)} ({_radian_hint(kind, radians)})")
+    return number, False
+
+
+def parse_quantity(value, kind: str, name: str) -> float:
+    """value (a number, taken as SI, or a string with units) as a float in the SI unit of kind.
+
+    One value only (a list or table is refused), finite, exponents bounded before pint evaluates
+    them; scaled ratios keep their factor ('2 percent' is 0.02); a plain number for an angle is
+    radians, and one beyond 2 pi is refused (most likely degrees). ParameterError naming name.
+    """
+    unit, example = DIMENSIONS[kind]
+    expected = f"{name} must be {_a(kind)} such as '{example}'"
+    require_scalar(value, name, f"{_a(kind)} such as '{example}' (one value)")
+    if isinstance(value, bool):
+        raise ParameterError(f"{expected}, got {value!r}")
+    if isinstance(value, numbers.Real):
+        try:
+            number = float(value)
+        except (OverflowError, ValueError, TypeError):
+            raise ParameterError(f"{expected}, got {shown(value)} (out of range)") from None
+        plain = True
+    elif isinstance(value, str):
+        number, plain = _parse_text(value, kind, name, expected)
+    else:
+        raise ParameterError(f"{expected}, got {type(value).__name__} {shown(value)}")
     if not math.isfinite(number):
-        raise ParameterError(f"{name} must be finite, got {value!r}")
+        raise ParameterError(f"{name} must be finite, got {shown(value)}")
+    if plain and kind == "angle" and abs(number) > MAX_PLAIN_RADIANS:
+        raise ParameterError(f"{name}: a plain number is radians; did you mean {number:g} deg? "
+                             f"(write '{number:g} rad' for radians)")
     return number
 
 
@@ -70,17 +305,19 @@ def parse_range(text: str, kind: str, name: str) -> list[float]:
     """'a:b:n' (n values from a to b) or 'a,b,c' (a list) as SI floats."""
     import numpy as np
 
+    require_scalar(text, name, "'start:stop:count' or a comma list")
     text = str(text).strip()
     if ":" in text:
         parts = text.split(":")
         if len(parts) != 3:
-            raise ParameterError(f"{name} must be 'start:stop:count' or a comma list, got {text!r}")
+            raise ParameterError(f"{name} must be 'start:stop:count' or a comma list, got {shown(text)}")
         start, stop = (parse_quantity(p, kind, name) for p in parts[:2])
         try:
-            count = int(parts[2])
+            count = int(parts[2]) if len(parts[2].strip()) <= MAX_NUMBER_CHARS else 0
         except ValueError:
-            raise ParameterError(f"{name}: count must be an integer >= 1, got {parts[2]!r}") from None
-        if count < 1:
-            raise ParameterError(f"{name}: count must be an integer >= 1, got {count}")
+            raise ParameterError(f"{name}: count must be an integer >= 1, got {shown(parts[2])}") from None
+        if not 1 <= count <= MAX_RANGE_COUNT:
+            raise ParameterError(f"{name}: count must be an integer in [1, {MAX_RANGE_COUNT}], "
+                                 f"got {shown(parts[2].strip())}")
         return [float(x) for x in np.linspace(start, stop, count)]
     return [parse_quantity(p, kind, name) for p in text.split(",") if p.strip()]
