@@ -162,3 +162,9 @@ def test_ctrl_c_stops_a_run_within_a_second_with_exit_130(capfd):
         timer.cancel()
     assert sent and time.perf_counter() - sent[0] < 1.0
     assert code == 130 and "interrupted" in err and err.count("\n") == 1
+
+
+def test_a_sigma_c_below_the_barely_bent_rods_stress_is_refused():
+    with pytest.raises(rb.ParameterError, match=r"sigma_c must be > .* barely bent rod"):
+        cascade.predict(MAT, 0.0, critical_stress=1.0, min_fragment_length=0.03, n_elements=50,
+                        fracture_model="paper")

@@ -956,6 +956,11 @@ def loading_path(material: Material, twist: float = 0.0, end_distances=None,
         else:
             eq = _next_step(material, twist, steps, d, solve)
         if stop_at_stress is not None and eq.peak_stress >= stop_at_stress:
+            if previous is None:
+                raise ParameterError(
+                    f"sigma_c must be > {eq.peak_stress:.4g} Pa, the peak stress of the barely bent rod "
+                    f"(D = {eq.end_distance:.6g} m, twist {twist:.4g} rad), or the rod breaks before it is "
+                    f"bent; got {stop_at_stress:.4g} Pa")
             if eq.snapped:
                 # sigma reached in the snap: the rod breaks as it loses stability (between the
                 # last two steps); no root to refine across the jump, the snapped state stands

@@ -318,10 +318,12 @@ def _worker_name() -> str:
 
 
 def _plain_result(result: Any) -> dict:
-    """The task's result as a dict of plain JSON values, or TypeError."""
+    """The task's result as a dict of plain JSON values (NaN and inf as null: strict JSON), or TypeError."""
+    from .io import json_ready
+
     if not isinstance(result, Mapping):
         raise TypeError(f"task must return a dict, got {type(result).__name__}")
-    return json.loads(json.dumps(plain(result)))
+    return json.loads(json.dumps(json_ready(plain(result)), allow_nan=False))
 
 
 def execute(params: dict, path: str, retries: int = 0) -> Record:
