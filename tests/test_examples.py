@@ -13,7 +13,8 @@ EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
     ("quickstart.py", "twist 300 deg"),
     pytest.param("quench.py", "v =  500.0 mm/s", marks=pytest.mark.slow),
     ("calibrate_bench.py", "youngs_modulus"),
-    ("phase_diagram.py", "binary fracture expected above"),
+    # a sweep on worker processes, like test_experiments' phase diagram: slow set only
+    pytest.param("phase_diagram.py", "binary fracture expected above", marks=pytest.mark.slow),
 ])
 def test_example_runs(tmp_path, script, expect):
     out = subprocess.run([sys.executable, str(EXAMPLES / script), str(tmp_path / "out")],

@@ -154,12 +154,16 @@ def test_ctrl_c_stops_a_run_within_a_second_with_exit_130(capfd):
         sent.append(time.perf_counter())
         signal.raise_signal(signal.SIGINT)  # handled in the main thread, inside the compiled loop
 
+    # Ctrl-C raises KeyboardInterrupt even where the test run was started with SIGINT ignored
+    # (a background job)
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     timer = threading.Timer(1.0, interrupt)
     timer.start()
     try:
         code, _, err = _cli(capfd, *args, "10s")
     finally:
         timer.cancel()
+        signal.signal(signal.SIGINT, previous)
     assert sent and time.perf_counter() - sent[0] < 1.0
     assert code == 130 and "interrupted" in err and err.count("\n") == 1
 
