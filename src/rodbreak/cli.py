@@ -431,6 +431,8 @@ POINT_KINDS = {
     "incubation_time": "time",
 }
 SWEEP_SECTIONS = ("protocol", "samples", "seed", "grid", "fixed", "distributions")
+#: sweep-setting kinds that are not quantities (no units, no 'start:stop:count' ranges)
+PLAIN_KINDS = ("str", "bool", "int", "elements")
 
 
 def _point_value(name: str, value):
@@ -438,7 +440,7 @@ def _point_value(name: str, value):
     if name not in POINT_KINDS:
         raise UserError(f"sweep config: unknown setting {name!r}; valid: {', '.join(POINT_KINDS)}")
     kind = POINT_KINDS[name]
-    if kind in ("str", "bool", "int", "elements"):
+    if kind in PLAIN_KINDS:
         return convert(name, Setting(kind), value)
     return parse_quantity(value, kind, name)
 
@@ -448,7 +450,7 @@ def _config_table(config: dict, section: str) -> dict:
     table = config.get(section, {})
     if not isinstance(table, dict):
         raise UserError(f"sweep config: {section} must be a table ([{section}] followed by name = value "
-                        f"lines), got {section} = {_short(table)}")
+                        f"lines), got {section} = {shown(table)}")
     out = {}
     for key, value in table.items():
         name = str(key).replace("-", "_")
@@ -462,22 +464,15 @@ def _config_integer(config: dict, name: str, default: int, low: int) -> int:
     """A top-level integer of a sweep config (samples, seed): UserError unless an integer >= low."""
     value = config.get(name, default)
     if isinstance(value, bool) or not isinstance(value, int) or not low <= value < 2 ** 63:
-        raise UserError(f"sweep config: {name} must be an integer >= {low}, got {_short(value)}")
+        raise UserError(f"sweep config: {name} must be an integer >= {low}, got {shown(value)}")
     return value
-
-
-def _short(value, limit: int = 60) -> str:
-    """repr(value), cut to about limit characters for one-line messages (units.shown)."""
-    from .units import shown
-
-    return shown(value, limit)
 
 
 def _axis_size(name: str, values) -> int:
     """How many values a [grid] entry gives, without building them ('a:b:n' gives n)."""
     if isinstance(values, list):
         return len(values)
-    if not isinstance(values, str) or POINT_KINDS.get(name) in (None, "str", "bool", "int"):
+    if not isinstance(values, str) or POINT_KINDS.get(name, "str") in PLAIN_KINDS:
         return 1
     parts = values.strip().split(":")
     if len(parts) == 3:
@@ -490,9 +485,9 @@ def _axis_size(name: str, values) -> int:
 
 def _describe(point: dict, names) -> str:
     """' (name=value, ...)' of a point's varying settings, or '' when none vary."""
-    shown = [f"{k}={point[k]:.6g}" if isinstance(point[k], float) else f"{k}={point[k]}"
+    parts = [f"{k}={point[k]:.6g}" if isinstance(point[k], float) else f"{k}={point[k]}"
              for k in names if k in point]
-    return f" ({', '.join(shown)})" if shown else ""
+    return f" ({', '.join(parts)})" if parts else ""
 
 
 def sweep_points(config: dict) -> list[dict]:
@@ -517,7 +512,7 @@ def sweep_points(config: dict) -> list[dict]:
     protocol = config.get("protocol", "twist")
     if not isinstance(protocol, str) or protocol not in PROTOCOLS:
         raise UserError(f"sweep config: protocol must be one of {', '.join(map(repr, PROTOCOLS))}, "
-                        f"got {_short(protocol)}")
+                        f"got {shown(protocol)}")
     samples = _config_integer(config, "samples", 1, 1)
     seed = _config_integer(config, "seed", 0, 0)
     grid, fixed = _config_table(config, "grid"), _config_table(config, "fixed")
@@ -534,7 +529,7 @@ def sweep_points(config: dict) -> list[dict]:
         raise UserError(f"sweep config: {exc}") from None
     axes = {"protocol": [protocol]}
     for name, values in grid.items():
-        if isinstance(values, str) and POINT_KINDS.get(name) not in (None, "str", "bool", "int"):
+        if isinstance(values, str) and POINT_KINDS.get(name, "str") not in PLAIN_KINDS:
             axes[name] = parse_range(values, POINT_KINDS[name], name)
         else:
             axes[name] = [_point_value(name, v) for v in (values if isinstance(values, list) else [values])]

@@ -76,9 +76,7 @@ def blow_up_message(what: str, status: int, step: int, time: float, dt: float, r
 
 def stable_time_step(rod: Rod) -> float:
     """Largest stable Verlet step [s]: min over edges of stretch h / c_E, twist h / c_theta, bending h^2 / (2 sqrt(EI / rho A))."""
-    h = float(np.min(rod.rest_lengths[rod.link_on]))
-    mat = rod.material
-    return min(h / mat.axial_wave_speed, h / mat.twist_wave_speed, h * h / (2.0 * mat.bending_constant))
+    return rod.material.stable_time_step(float(np.min(rod.rest_lengths[rod.link_on])))
 
 
 def check_time_step(rod: Rod, dt: float) -> float:

@@ -152,6 +152,11 @@ class Material:
         """sqrt(EI / (rho A)) [m^2/s]; bending waves obey omega = k^2 times this."""
         return math.sqrt(self.bending_stiffness / self.mass_per_length)
 
+    def stable_time_step(self, edge_length: float) -> float:
+        """Verlet stability limit [s] for edges of edge_length [m]: min of h / c_E, h / c_theta, h^2 / (2 sqrt(EI / rho A))."""
+        h = edge_length
+        return min(h / self.axial_wave_speed, h / self.twist_wave_speed, h * h / (2.0 * self.bending_constant))
+
     @property
     def critical_twist_damping(self) -> float:
         """b at which the fundamental twist mode of the whole rod is critically damped: pi c_theta / L [1/s]."""

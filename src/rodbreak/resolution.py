@@ -61,10 +61,8 @@ def auto_elements(material: Material, min_fragment_length: float, model: Fractur
 
 
 def stability_limit(material: Material, n_elements: int) -> float:
-    """Verlet stability limit [s] of a rod of N equal edges: min of h / c_E, h / c_theta, h^2 / (2 sqrt(EI / rho A))."""
-    h = material.length / n_elements
-    return min(h / material.axial_wave_speed, h / material.twist_wave_speed,
-               h * h / (2.0 * material.bending_constant))
+    """Verlet stability limit [s] of a rod of N equal edges (Material.stable_time_step)."""
+    return material.stable_time_step(material.length / n_elements)
 
 
 def auto_time_step(material: Material, n_elements: int, model: FractureModel) -> float:
@@ -76,15 +74,13 @@ def auto_time_step(material: Material, n_elements: int, model: FractureModel) ->
 
 @dataclass(frozen=True)
 class Resolution:
-    """The mesh and step of a run: n_elements, dt [s], whether each was chosen automatically,
-    the mesh a converged outcome needs (auto_n_elements) and lambda / h (edges_per_lambda)."""
+    """The mesh and step of a run: n_elements, dt [s], the mesh a converged outcome needs
+    (auto_n_elements) and lambda / h (edges_per_lambda)."""
 
     n_elements: int
     dt: float
     auto_n_elements: int
     edges_per_lambda: float
-    chosen_elements: bool
-    chosen_dt: bool
 
     def summary(self) -> dict:
         """JSON-ready fields."""
@@ -137,16 +133,9 @@ def resolve(material: Material, min_fragment_length: float, n_elements="auto", d
         warnings.warn(f"n_elements={n} under-resolves the cascade: converged outcomes need >= {need} "
                       f"(lambda spans {per_lambda:.1f} edges); use n_elements='auto'",
                       ResolutionWarning, stacklevel=3)
-    return Resolution(n, step, need, float(per_lambda), chosen != "auto", dt is not None)
-
-
-def ladder(start: int, levels: int) -> list[int]:
-    """start, 2 start, 4 start, ... (levels values)."""
-    if levels < 2:
-        raise ParameterError(f"levels must be >= 2, got {levels!r}")
-    return [int(start * 2 ** k) for k in range(levels)]
+    return Resolution(n, step, need, float(per_lambda))
 
 
 __all__ = ["Resolution", "ResolutionWarning", "auto_elements", "auto_time_step", "filter_wavelength",
-           "ladder", "parse_elements", "resolve", "stability_limit"]
+           "parse_elements", "resolve", "stability_limit"]
 
