@@ -154,3 +154,39 @@ def test_bad_cascade_input_is_a_clear_error():
         cascade.run_cascade(eq.rod, eq.boundary, "replay", 0.03, criterion="tresca")
     with pytest.raises(rb.ParameterError, match="strength_disorder"):
         cascade.run_cascade(eq.rod, eq.boundary, "replay", 0.03, strength_disorder=-0.1)
+
+
+def test_shape_disorder_is_relaxed_before_the_fracture_test():
+    # 1 mm of smooth imperfection on the loaded rod: unrelaxed, its kinks would set sigma_c ~ 5e8 Pa
+    plain = cascade.replay(MAT, 0.18, 0.0, min_fragment_length=LAM, fracture_model="paper",
+                           n_elements=50)
+    moved = cascade.replay(MAT, 0.18, 0.0, min_fragment_length=LAM, fracture_model="paper",
+                           n_elements=50, shape_disorder=1e-3, seed=1)
+    assert moved.sigma_c == pytest.approx(plain.sigma_c, rel=1e-9)
+    assert moved.settings["shape_disorder"] == 1e-3
+    assert moved.settings["shape_relaxation"] < 1e-9   # back on the same equilibrium
+    assert moved.summary()["shape_relaxation_m"] == moved.settings["shape_relaxation"]
+    np.testing.assert_allclose(moved.initial.positions, plain.initial.positions, atol=1e-9)
+
+
+def test_shape_imperfection_is_smooth_normal_and_the_same_on_every_mesh():
+    amplitude = 2e-3
+    fields = {}
+    for n in (50, 200):
+        rod = equilibrium(MAT, 0.18, 0.3, n_elements=n).rod
+        u = cascade.shape_imperfection(rod, amplitude, np.random.default_rng(5))
+        edges = np.diff(rod.positions, axis=0)
+        tangent = edges[:-1] / np.linalg.norm(edges[:-1], axis=1)[:, None] + \
+            edges[1:] / np.linalg.norm(edges[1:], axis=1)[:, None]
+        assert np.max(np.abs(np.sum(u[1:-1] * tangent, axis=1))) < 1e-12 * amplitude * n
+        assert np.max(np.abs(u[[0, -1]])) < 1e-12 * amplitude   # sin(k pi s / L) = 0 at the ends
+        fields[n] = u
+    # the 50-element vertices are every 4th of the 200-element ones: the same field, up to the
+    # O(h^2) change of the tangent the normals are built from
+    np.testing.assert_allclose(fields[200][::4], fields[50], atol=2e-3 * amplitude)
+    rod = equilibrium(MAT, 0.18, 0.0, n_elements=100).rod
+    rng = np.random.default_rng(0)
+    mean_square = np.mean([np.mean(np.sum(cascade.shape_imperfection(rod, amplitude, rng) ** 2, axis=1))
+                           for _ in range(400)])
+    # E|u|^2 = amplitude^2 (the sum over vertices of sin^2 is M/2 up to the ends: 1 % at M = 101)
+    assert np.sqrt(mean_square) == pytest.approx(amplitude, rel=0.04)

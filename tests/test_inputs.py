@@ -385,3 +385,15 @@ def test_property_any_config_document(capfd, tmp_path, watchdog, document):
     config = write_config(tmp_path, document)
     result = rodbreak(capfd, "run", "--json", "--config", config, *FAST_RUN)
     assert_ok_or_one_error_line(result, _run_is_valid)
+
+
+def test_shape_disorder_is_relaxed_and_says_so(capfd):
+    # unrelaxed, 0.1 mm of disorder used to report sigma_c = 35.6 MPa for this 18.3 MPa state
+    runs = [rodbreak(capfd, "run", "--end-distance", "18cm", *FAST_RUN, "--json", *extra)
+            for extra in ((), ("--shape-disorder", "0.1mm", "--seed", "1"))]
+    assert [code for code, *_ in runs] == [0, 0]
+    plain, moved = (json.loads(out) for _, out, _, _ in runs)
+    assert moved["sigma_c_pa"] == pytest.approx(plain["sigma_c_pa"], rel=1e-9)
+    assert moved["shape_disorder_m"] == pytest.approx(1e-4)
+    assert "relaxed back to the same equilibrium" in runs[1][2]
+    assert runs[0][2] == ""

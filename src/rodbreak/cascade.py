@@ -10,6 +10,7 @@ freezes fragments that have come loose (the paper's choice, optional) and goes o
 from __future__ import annotations
 
 import copy
+import math
 from dataclasses import dataclass, field, replace
 from functools import cached_property
 
@@ -29,6 +30,12 @@ from .rod import Rod
 
 #: memory the companion run behind C may use for its history [bytes]
 C_HISTORY_BYTES = 256 * 2 ** 20
+
+#: sine modes of the shape disorder (shortest wavelength 2 L / SHAPE_MODES, on every mesh)
+SHAPE_MODES = 8
+
+#: second seed word of the shape disorder's random stream (the strengths use the seed alone)
+SHAPE_STREAM = 1
 
 #: settings every cascade summary reports: its resolution and fracture model
 RESOLUTION_KEYS = ("n_elements", "dt_s", "edges_per_lambda", "fracture_model", "crack_speed_m_s",
@@ -133,6 +140,8 @@ class CascadeResult:
                 "C": self.C, "C_peak": self.C_peak, "min_fragment_length_m": self.min_fragment_length,
                 "end_distance_m": self.settings.get("end_distance"),
                 "twist_rad": self.settings.get("twist"), "criterion": self.criterion,
+                "shape_disorder_m": self.settings.get("shape_disorder"),
+                "shape_relaxation_m": self.settings.get("shape_relaxation"),
                 **{k: self.settings.get(k) for k in RESOLUTION_KEYS}}
 
 
@@ -157,11 +166,44 @@ def strength_profile(n_vertices: int, sigma_c: float, disorder: float,
     return sigma_c * np.maximum(1.0 + disorder * rng.standard_normal(n_vertices), 0.1)
 
 
-def perturb_shape(rod: Rod, amplitude: float, rng: np.random.Generator) -> None:
-    """Move the vertices not next to an end by amplitude [m] times standard normal numbers (in place)."""
-    if amplitude > 0.0:
-        rod.positions[2:-2] += amplitude * rng.standard_normal(rod.positions[2:-2].shape)
-        rod.update_frames()
+def shape_imperfection(rod: Rod, amplitude: float, rng: np.random.Generator,
+                       n_modes: int = SHAPE_MODES) -> np.ndarray:
+    """A smooth random displacement (M, 3) [m] normal to the centre line, the same field on every
+    mesh for one seed: sum over k = 1..n_modes of sin(k pi s / L) (a_k n_1 + b_k n_2), with
+    a_k, b_k normal of variance amplitude^2 / n_modes (RMS displacement = amplitude); n_2 is the
+    lab z axis made normal to the vertex tangent, n_1 = t x n_2."""
+    s = rod.arc_length / rod.material.length
+    coefficients = rng.standard_normal((2, n_modes)) * (amplitude / math.sqrt(n_modes))
+    shapes = np.sin(np.pi * np.outer(s, np.arange(1, n_modes + 1)))   # (M, n_modes)
+    edges = rod.positions[1:] - rod.positions[:-1]
+    edges /= np.linalg.norm(edges, axis=1)[:, None]
+    tangent = np.zeros_like(rod.positions)   # at a vertex: the bisector of its edges' tangents
+    tangent[:-1] += edges
+    tangent[1:] += edges
+    tangent /= np.linalg.norm(tangent, axis=1)[:, None]
+    normal_2 = np.array([0.0, 0.0, 1.0]) - tangent[:, 2:3] * tangent
+    weak = np.linalg.norm(normal_2, axis=1) < 0.1            # tangent nearly along z
+    normal_2[weak] = np.array([1.0, 0.0, 0.0]) - tangent[weak, 0:1] * tangent[weak]
+    normal_2 /= np.linalg.norm(normal_2, axis=1)[:, None]
+    normal_1 = np.cross(tangent, normal_2)
+    return (shapes @ coefficients[0])[:, None] * normal_1 + (shapes @ coefficients[1])[:, None] * normal_2
+
+
+def imperfect_equilibrium(eq, amplitude: float, seed: int | None):
+    """Shape disorder: eq's shape moved by shape_imperfection(amplitude [m]) and relaxed to
+    equilibrium at the same end distance and twist before the fracture test (statics.relaxed);
+    returns (the relaxed Equilibrium, settings: shape_disorder [m], shape_relaxation = the largest
+    distance [m] of the relaxed centre line from eq's). A naturally straight rod keeps no memory
+    of a shape change, so shape_relaxation is ~0 unless the disorder selected another branch."""
+    from .statics import relaxed
+
+    amplitude = require_nonnegative("shape_disorder", amplitude, "m")
+    if amplitude == 0.0:
+        return eq, {"shape_disorder": 0.0, "shape_relaxation": 0.0}
+    rng = np.random.default_rng(None if seed is None else [check_seed(seed), SHAPE_STREAM])
+    moved = relaxed(eq, shape_imperfection(eq.rod, amplitude, rng))
+    distance = float(np.max(np.linalg.norm(moved.positions - eq.positions, axis=1)))
+    return moved, {"shape_disorder": amplitude, "shape_relaxation": distance}
 
 
 def joint_stresses(rod: Rod, boundary, material, criterion: str) -> np.ndarray:
@@ -422,15 +464,14 @@ class _CascadeRun:
 def run_cascade(rod: Rod, boundary, sigma_c, min_fragment_length: float, *,
                 criterion: str = "paper", duration: float = 2e-3, dt: float | None = None,
                 sample_interval: float | None = 1e-5, freeze_fragments: bool = True,
-                strength_disorder: float = 0.0, shape_disorder: float = 0.0,
-                seed: int | None = None, stop_when_done: bool = True,
+                strength_disorder: float = 0.0, seed: int | None = None, stop_when_done: bool = True,
                 fracture_model: "str | FractureModel | None" = None) -> CascadeResult:
     """Run the cascade from a loaded rod (copied) under its boundary conditions.
 
     sigma_c: critical stress [Pa] (float, or "replay": the rod's own peak stress, so that it
     breaks at t = 0 where it is most stressed, as in the paper's simulations); min_fragment_length
-    lambda [m]; strength_disorder: relative spread of sigma_c along the rod; shape_disorder: [m]
-    of random vertex displacement; seed makes both reproducible; dt [s] defaults to
+    lambda [m]; strength_disorder: relative spread of sigma_c along the rod, reproducible with
+    seed (shape disorder is applied to the equilibrium before: imperfect_equilibrium); dt [s] defaults to
     resolution.auto_time_step; fracture_model: "dynamic" (default: incubation-time criterion, a
     crack takes 2 r / crack speed to cut the section), "paper" (instantaneous) or a
     fracture.FractureModel (see fracture.py, section 3). Runs until no joint can break any more
@@ -445,7 +486,6 @@ def run_cascade(rod: Rod, boundary, sigma_c, min_fragment_length: float, *,
     dt = check_time_step(rod, auto_time_step(rod.material, rod.n_elements, model) if dt is None else dt)
     duration = require_positive("duration", duration, "s")
     strength_disorder = require_nonnegative("strength_disorder", strength_disorder)
-    shape_disorder = require_nonnegative("shape_disorder", shape_disorder, "m")
     n_steps = int(round(duration / dt))
     sample_every = 1 if sample_interval is None else max(
         1, int(round(require_positive("sample_interval", sample_interval, "s") / dt)))
@@ -454,7 +494,6 @@ def run_cascade(rod: Rod, boundary, sigma_c, min_fragment_length: float, *,
     mat = rod.material
 
     state = rod.copy()
-    perturb_shape(state, shape_disorder, rng)
     initial = state.copy()
     bc = _assemble_at(state, boundary, 0.0)
     impose_boundary_velocities(state, bc)
@@ -487,7 +526,8 @@ def run_cascade(rod: Rod, boundary, sigma_c, min_fragment_length: float, *,
         min_fragment_length=lam, initial=initial, final=state,
         frozen_kinetic_energy=run.frozen_kinetic, criterion=criterion,
         settings={"dt": dt, "duration": duration, "freeze_fragments": freeze_fragments,
-                  "strength_disorder": strength_disorder, "shape_disorder": shape_disorder,
+                  "strength_disorder": strength_disorder, "shape_disorder": 0.0,
+                  "shape_relaxation": 0.0,
                   "seed": seed, "n_elements": int(rod.n_elements), "dt_s": dt,
                   "edges_per_lambda": lam * rod.n_elements / mat.length, **model.summary(mat)},
         after_first_fracture=run.after_first, **history)
@@ -560,11 +600,12 @@ def _lambda(material, min_fragment_length: float | None) -> float:
 def replay(material, end_distance: float, twist: float = 0.0, *,
            min_fragment_length: float | None = None, n_elements: "int | str" = "auto",
            criterion: str = "paper", fracture_model: "str | FractureModel | None" = None,
-           dt: float | None = None, **options) -> CascadeResult:
+           dt: float | None = None, shape_disorder: float = 0.0, **options) -> CascadeResult:
     """Replay an experiment: the rod twisted by Tw [rad] broke at end distance D [m]; its
     equilibrium there is on the point of fracture (sigma_c = its peak stress, the paper's
     simulations). n_elements and dt default to a converged resolution (resolution.resolve);
-    options go to run_cascade (duration, seed, disorder, ...)."""
+    shape_disorder [m] moves the equilibrium and relaxes it again (imperfect_equilibrium);
+    options go to run_cascade (duration, seed, strength_disorder, ...)."""
     from .statics import check_twist_below_yield, loaded_equilibrium
 
     lam = _lambda(material, min_fragment_length)
@@ -573,19 +614,21 @@ def replay(material, end_distance: float, twist: float = 0.0, *,
     if material.critical_stress is not None:  # a twist past torsional yield breaks the rod unbent
         check_twist_below_yield(material, twist, material.critical_stress, criterion)
     eq = loaded_equilibrium(material, end_distance, twist, n_elements=res.n_elements, criterion=criterion)
+    eq, shape = imperfect_equilibrium(eq, shape_disorder, options.get("seed"))
     result = run_cascade(eq.rod, eq.boundary, "replay", lam, criterion=criterion, dt=res.dt,
                          fracture_model=fracture_model, **options)
-    result.settings.update(end_distance=eq.end_distance, twist=twist, mode="replay", **res.summary())
+    result.settings.update(end_distance=eq.end_distance, twist=twist, mode="replay", **shape,
+                           **res.summary())
     return result
 
 
 def predict(material, twist: float = 0.0, *, critical_stress: float | None = None,
             min_fragment_length: float | None = None, n_elements: "int | str" = "auto",
             criterion: str = "paper", fracture_model: "str | FractureModel | None" = None,
-            dt: float | None = None, **options) -> CascadeResult:
+            dt: float | None = None, shape_disorder: float = 0.0, **options) -> CascadeResult:
     """Predict an experiment: twist by Tw [rad], bend quasi-statically until the peak stress
     reaches sigma_c [Pa] (default the material's critical_stress), then the cascade; n_elements
-    and dt default to a converged resolution (resolution.resolve)."""
+    and dt default to a converged resolution (resolution.resolve); shape_disorder as in replay."""
     from .statics import fracture_end_distance
 
     lam = _lambda(material, min_fragment_length)
@@ -593,7 +636,9 @@ def predict(material, twist: float = 0.0, *, critical_stress: float | None = Non
     check_run_size(res, options)
     end_distance, eq = fracture_end_distance(material, critical_stress, twist, criterion=criterion,
                                              n_elements=res.n_elements)
+    eq, shape = imperfect_equilibrium(eq, shape_disorder, options.get("seed"))
     result = run_cascade(eq.rod, eq.boundary, "replay", lam, criterion=criterion, dt=res.dt,
                          fracture_model=fracture_model, **options)
-    result.settings.update(end_distance=end_distance, twist=twist, mode="predict", **res.summary())
+    result.settings.update(end_distance=end_distance, twist=twist, mode="predict", **shape,
+                           **res.summary())
     return result

@@ -225,6 +225,12 @@ def run(
         raise UserError("--movie writes into the --output folder: give --output DIR as well")
     result = run_experiment(settings)
     summary = result.summary()
+    amplitude, moved = summary["shape_disorder_m"], summary["shape_relaxation_m"]
+    if amplitude and moved < 1e-3 * amplitude:
+        typer.echo(f"rodbreak: note: the shape disorder relaxed back to the same equilibrium (it "
+                   f"stays {moved:.2g} m from it): a naturally straight rod keeps no memory of "
+                   "its shape, so shape disorder only selects between equilibria where several "
+                   "exist; --strength-disorder breaks the mirror symmetry", err=True)
     if output is not None:
         summary["files"] = write_run_outputs(result, settings, output, movie)
     emit(summary, as_json, "rodbreak run")

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .boundary import Free, Hinged
-from .cascade import CascadeResult, predict, replay, run_cascade
+from .cascade import CascadeResult, imperfect_equilibrium, predict, replay, run_cascade
 from .fracture import FractureModel, critical_stress_value, fracture_model
 from .dynamics import DynamicsResult, simulate
 from .material import Material, ParameterError, preset, require_nonnegative, require_positive
@@ -97,6 +97,7 @@ class Quench:
         period = 2.0 * math.pi / mat.bending_mode_frequency(1)
         d_switch = min(d_fracture + speed * lead * period, mat.length * (1.0 - 1e-4))
         eq = equilibrium(mat, d_switch, self.twist, initial=eq_f, criterion=self.criterion)
+        eq, shape = imperfect_equilibrium(eq, options.pop("shape_disorder", 0.0), options.get("seed"))
         rod = eq.rod.copy()
         # quasi-static velocity field: the shape's change along the branch times dD/dt = -speed
         dx_dd, dtheta_dd = end_distance_derivative(eq)
@@ -114,7 +115,7 @@ class Quench:
                                end_distance=d_switch - speed * first if result.events else None,
                                quasi_static_end_distance=d_fracture, switch_end_distance=d_switch,
                                kinetic_to_elastic=float(kinetic_to_bending_ratio(mat, speed, eq.kappa_max)),
-                               **res.summary())
+                               **shape, **res.summary())
         return result
 
 

@@ -778,6 +778,21 @@ def _store(rod: Rod, state: _State) -> None:
     rod.update_frames()
 
 
+def relaxed(eq: Equilibrium, displacement: np.ndarray, tol: float = DEFAULT_TOL,
+            max_iter: int = DEFAULT_MAX_ITER) -> Equilibrium:
+    """The equilibrium reached from eq's shape moved by displacement (M, 3) [m] (end vertices
+    and their neighbours held), at the same end distance and twist: a naturally straight rod relaxes back to an
+    equilibrium, which is eq's own unless the displacement takes it to another branch."""
+    rod = eq.rod.copy()
+    if displacement.shape != rod.positions.shape:
+        raise ParameterError(f"displacement must have shape {rod.positions.shape}, got {displacement.shape}")
+    rod.positions[2:-2] += displacement[2:-2]
+    rod.velocities[:] = 0.0
+    rod.twist_rate[:] = 0.0
+    rod.update_frames()
+    return _solve(rod, eq.end_distance, eq.twist, tol, int(max_iter), eq.criterion)
+
+
 def loaded_equilibrium(material: Material, end_distance: float, twist: float = 0.0,
                        n_elements: int | None = None, criterion: str = "paper",
                        n_steps: int = 16) -> Equilibrium:
