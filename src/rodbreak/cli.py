@@ -62,7 +62,7 @@ CASCADE_SETTINGS = {
     "criterion": Setting("str", "paper", "stress criterion: paper, von_mises, principal"),
     "seed": Setting("int", None, "random seed for disorder"),
     "strength-disorder": Setting("dimensionless", 0.0, "relative spread of sigma_c along the rod"),
-    "shape-disorder": Setting("length", 0.0, "random vertex displacement"),
+    "shape-disorder": Setting("length", 0.0, "RMS of a smooth shape imperfection, relaxed to equilibrium before the fracture test"),
     "duration": Setting("time", 2e-3, "cascade time limit"),
     "dt": Setting("time", None, "time step (auto: 0.8 of the stability limit, at most 1 us)"),
     "sample-interval": Setting("time", 1e-5, "sampling interval of the history"),
