@@ -6,6 +6,7 @@
 Each case is a flat dict of numbers (fragments, event times and positions, kappa_c, C, energies,
 equilibrium measures, calibrated constants). --check prints, per case, the largest relative
 difference and exits 1 where one exceeds --rtol (default 1e-12); "bitwise" where all are equal.
+Events in the same time step are compared as a set (normalise).
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import argparse  # noqa: E402
 import json  # noqa: E402
 import math  # noqa: E402
+import re  # noqa: E402
 import sys  # noqa: E402
 from pathlib import Path  # noqa: E402
 
@@ -121,11 +123,35 @@ def cases() -> dict:
     return out
 
 
+def normalise(record: dict) -> dict:
+    """Fracture events in (time, position) order without their piece index: cracks in the same
+    step (mirror pairs) are taken in the order of their stress ratios, which rounding decides."""
+    out, events = {}, {}
+    for key, value in record.items():
+        match = re.match(r"(.*)events\[(\d+)\]\.(.*)", key)
+        if match:
+            events.setdefault((match.group(1), int(match.group(2))), {})[match.group(3)] = value
+        else:
+            out[key] = value
+    by_prefix: dict = {}
+    for (prefix, _), event in sorted(events.items()):
+        by_prefix.setdefault(prefix, []).append(event)
+    for prefix, items in by_prefix.items():
+        items.sort(key=lambda e: (e.get("time_s"), e.get("position_m")))
+        for i, event in enumerate(items):
+            for field, value in event.items():
+                if field != "piece":
+                    out[f"{prefix}events[{i}].{field}"] = value
+    return out
+
+
 def compare(recorded: dict, now: dict, rtol: float) -> int:
     """Print per case the largest relative difference; number of cases beyond rtol."""
     bad = 0
     for name, ref in recorded.items():
+        ref = normalise(ref)
         new = now.get(name)
+        new = None if new is None else normalise(new)
         if new is None or set(new) != set(ref):
             print(f"{name}: keys differ ({sorted(set(ref) ^ set(new or {}))[:6]})")
             bad += 1

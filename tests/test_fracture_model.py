@@ -32,14 +32,10 @@ def _energy_and_forces(rod, coh_int, coh_real, time, tau):
     torque = np.zeros(rod.n_links)
     energy = np.zeros(kernels.N_ENERGY)
     stiffness = np.array(MAT.stiffnesses)
-    empty_i, empty_f = np.zeros(0, dtype=np.int64), np.zeros((0, 3))
-    kernels.internal_forces(rod.positions, rod.twist, rod.link_on, rod.tangents, rod._lengths,
-                            rod._kb, rod.reference_twist, rod.d1, rod.rest_lengths, stiffness,
-                            empty_i, empty_f, np.zeros(0), force, torque, energy)
-    state = np.zeros((coh_int.shape[0], 3))
-    kernels.cohesive_forces(coh_int, coh_real, state, time, tau, rod.twist, rod.tangents,
-                            rod._lengths, rod._kb, rod.reference_twist, rod.rest_lengths, stiffness,
-                            force, torque, energy, False)
+    no_stages = kernels.stages_only(np.zeros(0), np.zeros((0, 3)), np.zeros(0), np.zeros(0))
+    kernels.internal_forces(rod.geometry(), stiffness, no_stages, force, torque, energy)
+    cracks = kernels.openings(coh_int, coh_real, np.zeros((coh_int.shape[0], 3)), tau)
+    kernels.cohesive_forces(cracks, time, rod.geometry(), stiffness, force, torque, energy, False)
     return energy[2:5].sum(), force, torque
 
 
@@ -143,24 +139,24 @@ def test_a_pulse_shorter_than_the_incubation_time_does_not_break():
     ring_sum = ring.sum(axis=1)
     info = np.array([0, -1], dtype=np.int64)
     inv = np.full(5, 1 / 1.9e7 ** 2)
+    geo = kernels.Geometry(np.zeros((5, 3)), theta, np.zeros((4, 3)), np.zeros((4, 3)), rest.copy(),
+                           kb, ref, np.ones(4, dtype=np.bool_), rest)
+    instantaneous = kernels.fracture_rule(candidate, inv, 0, MAT, np.zeros((5, 1)), np.zeros(5),
+                                          np.array([0, -1], dtype=np.int64))
+    averaged = kernels.fracture_rule(candidate, inv, 0, MAT, ring, ring_sum, info)
     broke_paper = broke_dyn = False
     for step in range(100):
         kappa = kappa_base * (1.5 if 10 <= step < 18 else 1.0)  # 8 checks of 40 at 1.35 sigma_c
         kb[2, 0] = kappa * 0.02 / 2  # curvature 2 |kb| / l with l = 0.02
-        v, _ = rb.fracture.find_fracture(candidate, kb, ref, theta, rest, inv, 0, MAT.youngs_modulus,
-                                         MAT.shear_modulus, MAT.radius)
+        v, _ = kernels.find_fracture(instantaneous, geo)
         broke_paper |= v == 2
-        v, _ = rb.fracture.find_fracture_averaged(candidate, kb, ref, theta, rest, inv, 0,
-                                                  MAT.youngs_modulus, MAT.shear_modulus, MAT.radius,
-                                                  ring, ring_sum, info, step)
+        v, _ = kernels.find_fracture_averaged(averaged, geo, step)
         broke_dyn |= v == 2
     assert broke_paper and not broke_dyn
     # the same overstress held longer than the window breaks it
     for step in range(100, 160):
         kb[2, 0] = 1.5 * kappa_base * 0.02 / 2
-        v, mean = rb.fracture.find_fracture_averaged(candidate, kb, ref, theta, rest, inv, 0,
-                                                     MAT.youngs_modulus, MAT.shear_modulus,
-                                                     MAT.radius, ring, ring_sum, info, step)
+        v, mean = kernels.find_fracture_averaged(averaged, geo, step)
         if v == 2:
             assert mean >= 1.9e7
             break

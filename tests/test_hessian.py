@@ -20,10 +20,8 @@ def gradient(rod, stiffness, bc):
     force = np.zeros((rod.n_vertices, 3))
     torque = np.zeros(rod.n_links)
     energy = np.zeros(kernels.N_ENERGY)
-    kernels.internal_forces(rod.positions, rod.twist, rod.link_on, rod.tangents, rod._lengths,
-                            rod._kb, rod.reference_twist, rod.d1, rod.rest_lengths,
-                            np.asarray(stiffness, float), bc.stage_link, bc.stage_axis,
-                            bc.stage_angle, force, torque, energy)
+    kernels.internal_forces(rod.geometry(), np.asarray(stiffness, float), kernels.boundary(bc),
+                            force, torque, energy)
     out = np.empty(hs.n_dofs(rod.n_vertices))
     hs.interleave(-force, -torque, out)
     return out

@@ -18,7 +18,7 @@ import numpy as np
 
 from . import kernels, theory
 from .boundary import Assembled, assemble
-from .dynamics import (SimulationError, _run_arrays, blow_up_message, check_history_memory,
+from .dynamics import (SimulationError, blow_up_message, check_history_memory,
                        check_time_step, chunk_steps, energy_history, impose_boundary_velocities)
 from .fracture import (FractureModel, criterion_code, criterion_name, fracture_candidates,
                        stress_profile)
@@ -268,37 +268,32 @@ def _merge(segments: list[_Segment], inserts: list[int], n_final: int) -> dict:
     return {k: np.concatenate(v) for k, v in out.items()}
 
 
-def _no_openings() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Empty cohesive arrays for the compiled loop (no crack opening)."""
-    return (np.zeros((0, 2), dtype=np.int64), np.zeros((0, kernels.N_COH_REAL)), np.zeros((0, 3)))
-
-
 def _run_stretch(state: Rod, bc: Assembled, sigma_c: np.ndarray, candidates: np.ndarray,
                  code: int, t0: float, dt: float, step: int, n_steps: int, sample_every: int,
                  skip_entry: bool, energy: np.ndarray, fracture_on: bool, n_inserts: int,
                  openings: "list[_Opening]", opening_time: float, ring: tuple):
     """One call of the compiled loop; returns (status, step, vertex, stress, segment)."""
-    m, n_links = state.n_vertices, state.n_links
-    n_out = (n_steps - step) // sample_every + 2
-    out = (np.zeros(n_out), np.zeros((n_out, m, 3)), np.zeros((n_out, n_links)),
-           np.zeros((n_out, m)), np.zeros((n_out, m)), np.zeros((n_out, kernels.N_ENERGY)))
-    mat = state.material
-    if openings:
-        coh_int = np.array([[o.vertex, o.end_step] for o in openings], dtype=np.int64)
-        coh_real = np.array([o.moments for o in openings])
-        coh_state = np.array([o.state for o in openings])
+    m = state.n_vertices
+    hist = kernels.history_buffers((n_steps - step) // sample_every + 2, m)
+    if fracture_on:
+        rule = kernels.fracture_rule(candidates, 1.0 / sigma_c ** 2, code, state.material, *ring)
     else:
-        coh_int, coh_real, coh_state = _no_openings()
+        rule = kernels.no_fracture(m)._replace(ring=ring[0], ring_sum=ring[1], ring_info=ring[2])
+    if openings:
+        cracks = kernels.openings(np.array([[o.vertex, o.end_step] for o in openings]),
+                                  np.array([o.moments for o in openings]),
+                                  np.array([o.state for o in openings]), max(opening_time, dt))
+    else:
+        cracks = kernels.no_openings()._replace(opening_time=float(max(opening_time, dt)))
+    clock = kernels.clock(t0, dt, step, n_steps, sample_every, 100, skip_entry)
     status, step, got, vertex, stress = kernels.integrate(
-        *_run_arrays(state, bc), t0, dt, step, n_steps, sample_every, 100, *out, skip_entry,
-        energy, fracture_on, candidates, 1.0 / sigma_c ** 2, code,
-        mat.youngs_modulus, mat.shear_modulus, mat.radius, coh_int, coh_real, coh_state,
-        max(opening_time, dt), *ring)
-    for o, row in zip(openings, coh_state):
+        state.geometry(), state.inertia(), kernels.constants(state.material), kernels.boundary(bc),
+        rule, cracks, hist, clock, energy)
+    for o, row in zip(openings, cracks.state):
         o.state = row.copy()
     if status not in (kernels.STATUS_OK, kernels.STATUS_STOPPED, kernels.STATUS_OPENED):
         raise SimulationError(blow_up_message("cascade", status, step, t0 + step * dt, dt, state))
-    segment = _Segment(*(a[:got] for a in out), n_inserts=n_inserts)
+    segment = _Segment(*(a[:got] for a in hist), n_inserts=n_inserts)
     return status, step, int(vertex), float(stress), segment
 
 

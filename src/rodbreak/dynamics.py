@@ -118,21 +118,9 @@ class DynamicsResult:
         return self.energy("total")
 
 
-def _run_arrays(rod: Rod, bc: Assembled) -> tuple:
-    """Arguments of kernels.integrate that describe the rod and its boundary conditions (order matters)."""
-    mat = rod.material
-    stiffness = np.array(mat.stiffnesses)
-    return (rod.positions, rod.velocities, rod.twist, rod.twist_rate, rod.d1, rod.tangents,
-            rod._lengths, rod._kb, rod.reference_twist, rod.link_on, rod.rest_lengths,
-            rod.vertex_mass, rod.link_inertia, stiffness, mat.twist_damping, bc.con_vertex,
-            bc.con_normal, bc.con_speed, rod.frozen_vertex, rod.frozen_link, bc.stage_link,
-            bc.stage_axis, bc.stage_angle, bc.stage_rate, bc.stage_sign)
-
-
 def impose_boundary_velocities(rod: Rod, bc: Assembled) -> None:
     """Make the rod's velocities consistent with the constraints (in place)."""
-    kernels.apply_constraints(rod.velocities, bc.con_vertex, bc.con_normal, bc.con_speed,
-                              rod.frozen_vertex)
+    kernels.apply_constraints(rod.inertia(), kernels.boundary(bc))
 
 
 def simulate(rod: Rod, boundary=(), *, duration: float | None = None, n_steps: int | None = None,
@@ -159,45 +147,37 @@ def simulate(rod: Rod, boundary=(), *, duration: float | None = None, n_steps: i
     state = rod.copy()
     bc = assemble(state, boundary)
     impose_boundary_velocities(state, bc)
-    m, n_links = state.n_vertices, state.n_links
-    out_t = np.zeros(n_samples)
-    out_x = np.zeros((n_samples, m, 3))
-    out_theta = np.zeros((n_samples, n_links))
-    out_kappa = np.zeros((n_samples, m))
-    out_tw = np.zeros((n_samples, m))
-    out_energy = np.zeros((n_samples, kernels.N_ENERGY))
-    no_fracture = np.zeros(m, dtype=np.bool_)
+    m = state.n_vertices
+    hist = kernels.history_buffers(n_samples, m)
+    geo, inr = state.geometry(), state.inertia()
+    const, arrays = kernels.constants(state.material), kernels.boundary(bc)
+    rule, openings = kernels.no_fracture(m), kernels.no_openings()
     energy = np.zeros(kernels.N_ENERGY)
     step, got = 0, 0
     while True:  # in chunks, so that Ctrl-C is seen between them
         target = min(n_steps, step + chunk_steps(m))
-        status, step, taken, _, _ = kernels.integrate(
-            *_run_arrays(state, bc), float(t0), dt, step, target, sample_every, int(check_every),
-            out_t[got:], out_x[got:], out_theta[got:], out_kappa[got:], out_tw[got:],
-            out_energy[got:], step > 0, energy, False, no_fracture, np.ones(m), 0, 0.0, 0.0, 0.0,
-            np.zeros((0, 2), dtype=np.int64), np.zeros((0, kernels.N_COH_REAL)), np.zeros((0, 3)),
-            1.0, np.zeros((m, 1)), np.zeros(m), np.zeros(2, dtype=np.int64))
+        clock = kernels.clock(t0, dt, step, target, sample_every, check_every, step > 0)
+        status, step, taken, _, _ = kernels.integrate(geo, inr, const, arrays, rule, openings,
+                                                      kernels.tail(hist, got), clock, energy)
         got += taken
         if status != kernels.STATUS_OK:
             raise SimulationError(blow_up_message("simulation", status, step, t0 + step * dt, dt, state))
         if step >= n_steps:
             break
-    return DynamicsResult(times=out_t[:got], positions=out_x[:got], twist=out_theta[:got],
-                          curvature=out_kappa[:got], twist_density=out_tw[:got],
-                          energies=out_energy[:got], final=state, dt=dt, n_steps=n_steps)
+    return DynamicsResult(times=hist.times[:got], positions=hist.positions[:got],
+                          twist=hist.twist[:got], curvature=hist.curvature[:got],
+                          twist_density=hist.twist_density[:got], energies=hist.energies[:got],
+                          final=state, dt=dt, n_steps=n_steps)
 
 
 def elastic_state(rod: Rod, boundary=()) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Forces (M, 3) [N], torques (M-1,) [N m] and energies (stretch, bend, twist) [J] of the rod as it is."""
     bc = assemble(rod, boundary)
-    mat = rod.material
-    stiffness = np.array(mat.stiffnesses)
     force = np.zeros((rod.n_vertices, 3))
     torque = np.zeros(rod.n_links)
     energy = np.zeros(kernels.N_ENERGY)
-    kernels.internal_forces(rod.positions, rod.twist, rod.link_on, rod.tangents, rod._lengths,
-                            rod._kb, rod.reference_twist, rod.d1, rod.rest_lengths, stiffness,
-                            bc.stage_link, bc.stage_axis, bc.stage_angle, force, torque, energy)
+    kernels.internal_forces(rod.geometry(), kernels.constants(rod.material).stiffness,
+                            kernels.boundary(bc), force, torque, energy)
     return force, torque, energy[2:5].copy()
 
 
@@ -206,7 +186,5 @@ def twist_density(rod: Rod, boundary=()) -> np.ndarray:
     bc = assemble(rod, boundary)
     curvature = np.zeros(rod.n_vertices)
     density = np.zeros(rod.n_vertices)
-    kernels.joint_measures(rod.link_on, rod._kb, rod.reference_twist, rod.twist, rod.rest_lengths,
-                           rod.d1, rod.tangents, bc.stage_link, bc.stage_axis, bc.stage_angle,
-                           bc.stage_sign, curvature, density)
+    kernels.joint_measures(rod.geometry(), kernels.boundary(bc), curvature, density)
     return density

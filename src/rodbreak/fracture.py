@@ -1,7 +1,9 @@
 """Stress criteria (paper Eqs. 2-5) and the fracture rule; SI units.
 
-Section 1 (this one): effective-stress criteria sigma(kappa, theta') and their inverses,
-the critical curves kappa_c(theta'). Section 2 (below, added separately): the fracture rule.
+Section 1: effective-stress criteria sigma(kappa, theta') (written once, compiled, in
+kernels.fracture.stress_squared) and their inverses, the critical curves kappa_c(theta').
+Section 2: the fracture rule (its compiled part, beside the time loop, in kernels.fracture).
+Section 3: the fracture model (how a crack starts and opens).
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numba import njit
 
+from .kernels import stress_squared
 from .material import Material, ParameterError, require_nonnegative, require_positive
 
 # =======================================================================================
@@ -44,39 +47,37 @@ _NAMES = {code: name for name, code in CRITERIA.items()}
 
 
 @njit(cache=True)
+def stress_by_code(code: int, kappa: float, tw: float, E: float, mu: float, r: float) -> float:
+    """Effective stress [Pa] of criterion `code` (0 paper, 1 von_mises, 2 principal; see CRITERIA)
+    for curvature kappa [1/m] (its magnitude) and twist density tw [rad/m]."""
+    if code < 0 or code > 2:
+        raise ParameterError("criterion code must be 0 (paper), 1 (von_mises) or 2 (principal)")
+    return math.sqrt(stress_squared(code, kappa * kappa, tw, E, mu, r))
+
+
+@njit(cache=True)
 def stress_paper(kappa: float, tw: float, E: float, mu: float, r: float) -> float:
     """Effective stress of paper Eq. 2 [Pa] for curvature kappa [1/m] and twist density tw [rad/m]."""
-    a = E * kappa
-    b = mu * tw
-    return r * math.sqrt(0.25 * a * a + 0.5 * b * b)
+    return stress_by_code(0, kappa, tw, E, mu, r)
 
 
 @njit(cache=True)
 def stress_von_mises(kappa: float, tw: float, E: float, mu: float, r: float) -> float:
     """Cross-section von Mises stress of paper Eq. 4 [Pa] for kappa [1/m] and tw [rad/m]."""
-    a = E * kappa
-    b = mu * tw
-    return r * math.sqrt(0.25 * a * a + 0.75 * b * b)
+    return stress_by_code(1, kappa, tw, E, mu, r)
 
 
 @njit(cache=True)
 def stress_principal(kappa: float, tw: float, E: float, mu: float, r: float) -> float:
     """Maximum principal stress of paper Eq. 5 as printed [Pa] for kappa [1/m] (magnitude used) and tw [rad/m]."""
-    a = E * abs(kappa)
-    b = mu * tw
-    return r * math.sqrt(b * b + a * a + a * math.sqrt(a * a + 2.0 * b * b))
+    return stress_by_code(2, kappa, tw, E, mu, r)
 
 
 @njit(cache=True)
-def stress_by_code(code: int, kappa: float, tw: float, E: float, mu: float, r: float) -> float:
-    """Effective stress [Pa] of criterion `code` (0 paper, 1 von_mises, 2 principal; see CRITERIA)."""
-    if code == 0:
-        return stress_paper(kappa, tw, E, mu, r)
-    elif code == 1:
-        return stress_von_mises(kappa, tw, E, mu, r)
-    elif code == 2:
-        return stress_principal(kappa, tw, E, mu, r)
-    raise ParameterError("criterion code must be 0 (paper), 1 (von_mises) or 2 (principal)")
+def _stress_array(code, kappa, tw, E, mu, r, out):
+    """out[k] = effective stress [Pa] of kappa[k] [1/m], tw[k] [rad/m] (1-D arrays)."""
+    for k in range(out.shape[0]):
+        out[k] = math.sqrt(stress_squared(code, kappa[k] * kappa[k], tw[k], E, mu, r))
 
 
 def criterion_code(name: str | int) -> int:
@@ -103,15 +104,12 @@ def stress_profile(curvature: np.ndarray, twist_density: np.ndarray, material: M
     """Effective stress [Pa] for curvature [1/m] and twist density [rad/m] arrays (broadcast shape)."""
     code = criterion_code(criterion)
     E, mu, r = _moduli(material)
-    a = E * np.abs(np.asarray(curvature, dtype=float))
-    b = mu * np.asarray(twist_density, dtype=float)
-    if code == 0:
-        sq = 0.25 * a ** 2 + 0.5 * b ** 2
-    elif code == 1:
-        sq = 0.25 * a ** 2 + 0.75 * b ** 2
-    else:
-        sq = b ** 2 + a ** 2 + a * np.sqrt(a ** 2 + 2.0 * b ** 2)
-    return r * np.sqrt(sq)
+    kappa, tw = np.broadcast_arrays(np.asarray(curvature, dtype=float),
+                                    np.asarray(twist_density, dtype=float))
+    out = np.empty(kappa.shape)
+    _stress_array(code, np.ascontiguousarray(kappa).reshape(-1), np.ascontiguousarray(tw).reshape(-1),
+                  E, mu, r, out.reshape(-1))
+    return out
 
 
 def critical_stress_value(sigma_c: float | None, material: Material) -> float:
@@ -155,87 +153,14 @@ def critical_curvature(sigma_c: float | None, twist_density: float, material: Ma
 
 
 # =======================================================================================
-# Section 2: fracture rule (below)
+# Section 2: fracture rule
 # =======================================================================================
 #
 # A rod breaks at a joint where the effective stress reaches its critical stress; the crack
 # disconnects it there within one time step (cascade.py splits the vertex). A fracture is
 # admissible only if both pieces it leaves are at least the minimum fragment length lambda
-# long; every admissible joint is checked each step, the most overstressed breaks first.
-
-NO_FRACTURE = -1
-
-
-@njit(cache=True)
-def stress_squared(code, kappa2, tw, E, mu, r):
-    """Square of the effective stress [Pa^2] of criterion `code` for kappa^2 [1/m^2] and tw [rad/m]."""
-    a2 = E * E * kappa2
-    b2 = mu * mu * tw * tw
-    if code == 0:
-        return r * r * (0.25 * a2 + 0.5 * b2)
-    elif code == 1:
-        return r * r * (0.25 * a2 + 0.75 * b2)
-    return r * r * (b2 + a2 + math.sqrt(a2) * math.sqrt(a2 + 2.0 * b2))
-
-
-@njit(cache=True)
-def joint_stress_squared(code, i, kb, ref_twist, theta, rest_length, E, mu, r):
-    """Square of the effective stress [Pa^2] at joint i: curvature 2 |kb_i| / l_i, twist density 2 m_i / l_i."""
-    vor = rest_length[i - 1] + rest_length[i]
-    kappa2 = 4.0 * (kb[i, 0] ** 2 + kb[i, 1] ** 2 + kb[i, 2] ** 2) / (vor * vor)
-    tw = 2.0 * (theta[i] - theta[i - 1] + ref_twist[i]) / vor
-    return stress_squared(code, kappa2, tw, E, mu, r)
-
-
-@njit(cache=True)
-def find_fracture(candidate, kb, ref_twist, theta, rest_length, inv_sigma_c2, code, E, mu, r):
-    """(vertex, stress [Pa]) of the candidate joint most over its critical stress (inv_sigma_c2 =
-    1 / sigma_c^2 per vertex, (M,)), or (NO_FRACTURE, 0) if every candidate is below it."""
-    best = NO_FRACTURE
-    best_ratio = 1.0
-    best_sq = 0.0
-    for i in range(1, candidate.shape[0] - 1):
-        if not candidate[i]:
-            continue
-        sq = joint_stress_squared(code, i, kb, ref_twist, theta, rest_length, E, mu, r)
-        ratio = sq * inv_sigma_c2[i]
-        if ratio >= best_ratio:
-            best, best_ratio, best_sq = i, ratio, sq
-    return best, math.sqrt(best_sq)
-
-
-@njit(cache=True)
-def find_fracture_averaged(candidate, kb, ref_twist, theta, rest_length, inv_sigma_c2, code, E, mu,
-                           r, ring, ring_sum, ring_info, step):
-    """As find_fracture, with the incubation-time criterion: the stress averaged over the last
-    ring.shape[1] checks (ring (M, n) holds them, ring_sum (M,) their sums; ring_info = (next slot,
-    last step recorded)) must reach the critical stress. A single slot is the instantaneous rule."""
-    n_avg = ring.shape[1]
-    if n_avg <= 1:
-        return find_fracture(candidate, kb, ref_twist, theta, rest_length, inv_sigma_c2, code,
-                             E, mu, r)
-    slot = ring_info[0]
-    record = step > ring_info[1]
-    best = NO_FRACTURE
-    best_ratio = 1.0
-    best_stress = 0.0
-    for i in range(1, candidate.shape[0] - 1):
-        if not candidate[i]:
-            continue
-        if record:
-            stress = math.sqrt(joint_stress_squared(code, i, kb, ref_twist, theta, rest_length,
-                                                    E, mu, r))
-            ring_sum[i] += stress - ring[i, slot]
-            ring[i, slot] = stress
-        mean = ring_sum[i] / n_avg
-        ratio = mean * mean * inv_sigma_c2[i]
-        if ratio >= best_ratio:
-            best, best_ratio, best_stress = i, ratio, mean
-    if record:
-        ring_info[0] = (slot + 1) % n_avg
-        ring_info[1] = step
-    return best, best_stress
-
+# long; every admissible joint is checked each step, the most overstressed breaks first
+# (kernels.fracture.find_fracture, find_fracture_averaged).
 
 def fracture_candidates(rod, min_length: float, opening=()) -> np.ndarray:
     """Joints where a crack would leave two pieces of at least min_length [m] on a moving piece (M,) bool.

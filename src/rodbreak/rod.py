@@ -146,11 +146,6 @@ class Rod:
         """Material (rest) arc-length coordinate of each vertex (M,) [m]; both sides of a crack share it."""
         return np.concatenate(([0.0], np.cumsum(np.where(self.link_on, self.rest_lengths, 0.0))))
 
-    @property
-    def edge_lengths(self) -> np.ndarray:
-        """Current edge lengths (M-1,) [m] (zero for gaps)."""
-        return np.where(self.link_on, np.linalg.norm(np.diff(self.positions, axis=0), axis=1), 0.0)
-
     def pieces(self) -> list[tuple[int, int]]:
         """(first vertex, last vertex) of every connected piece, in order along the rod."""
         out, start = [], 0
@@ -202,23 +197,27 @@ class Rod:
 
     # --- frames and measures ------------------------------------------------------------
     def update_frames(self) -> None:
-        """Recompute tangents, time-parallel-transported d1, curvature binormals and reference twist."""
-        self._kb = np.zeros((self.n_vertices, 3))
-        self._lengths = np.zeros(self.n_links)
-        kernels.update_frames(self.positions, self.link_on, self.tangents, self._lengths, self.d1,
-                              self._kb, self.reference_twist)
+        """Recompute tangents, time-parallel-transported d1, edge_lengths (M-1,) [m], curvature
+        binormals curvature_binormal (M, 3) (zero at ends and cracks) and reference twist."""
+        self.curvature_binormal = np.zeros((self.n_vertices, 3))
+        self.edge_lengths = np.zeros(self.n_links)
+        kernels.update_frames(self.geometry())
 
-    @property
-    def curvature_binormal(self) -> np.ndarray:
-        """kb at each vertex (M, 3), zero at ends and cracks."""
-        return self._kb
+    def geometry(self) -> "kernels.Geometry":
+        """The rod's configuration as the compiled code reads it (its own arrays, not copies)."""
+        return kernels.geometry(self)
+
+    def inertia(self) -> "kernels.Inertia":
+        """Velocities (its own arrays) and masses as the compiled code reads them."""
+        return kernels.inertia(self)
 
     def curvature(self) -> np.ndarray:
-        """Curvature 2 |kb| / (lbar_{i-1} + lbar_i) at each vertex (M,) [1/m]."""
-        voronoi = np.zeros(self.n_vertices)
-        voronoi[1:-1] = self.rest_lengths[:-1] + self.rest_lengths[1:]
-        kb = np.linalg.norm(self._kb, axis=1)
-        return np.divide(2.0 * kb, voronoi, out=np.zeros_like(kb), where=voronoi > 0)
+        """Curvature 2 |kb| / (lbar_{i-1} + lbar_i) at each vertex (M,) [1/m] (zero at ends and cracks)."""
+        curvature, density = np.zeros(self.n_vertices), np.zeros(self.n_vertices)
+        kernels.joint_measures(self.geometry(), kernels.stages_only(np.zeros(0), np.zeros((0, 3)),
+                                                                    np.zeros(0), np.zeros(0)),
+                               curvature, density)
+        return curvature
 
     def material_frames(self) -> tuple[np.ndarray, np.ndarray]:
         """Material directors m1, m2 of every edge (M-1, 3) each."""

@@ -167,14 +167,19 @@ class _State:
     def of_rod(cls, rod: Rod) -> "_State":
         """Copy of a rod's state arrays."""
         return cls(rod.positions.copy(), rod.twist.copy(), rod.d1.copy(), rod.tangents.copy(),
-                   rod._lengths.copy(), rod._kb.copy(), rod.reference_twist.copy())
+                   rod.edge_lengths.copy(), rod.curvature_binormal.copy(), rod.reference_twist.copy())
 
-    def moved(self, dx: np.ndarray, dtheta: np.ndarray, link_on: np.ndarray) -> "_State":
+    def geometry(self, link_on: np.ndarray, rest_length: np.ndarray) -> kernels.Geometry:
+        """The state as the compiled code reads it (its own arrays)."""
+        return kernels.Geometry(self.x, self.theta, self.d1, self.tangent, self.length, self.kb,
+                                self.ref_twist, link_on, rest_length)
+
+    def moved(self, dx: np.ndarray, dtheta: np.ndarray, link_on: np.ndarray,
+              rest_length: np.ndarray) -> "_State":
         """A new state moved by dx (M, 3) [m], dtheta (M-1,) [rad], frames time-parallel transported."""
         new = _State(self.x + dx, self.theta + dtheta, self.d1.copy(), self.tangent.copy(),
                      self.length.copy(), self.kb.copy(), self.ref_twist.copy())
-        kernels.update_frames(new.x, link_on, new.tangent, new.length, new.d1, new.kb,
-                              new.ref_twist)
+        kernels.update_frames(new.geometry(link_on, rest_length))
         return new
 
 
@@ -186,10 +191,7 @@ class _Problem:
     link_on: np.ndarray
     rest_length: np.ndarray
     stiffness: np.ndarray
-    stage_link: np.ndarray
-    stage_axis: np.ndarray
-    stage_angle: np.ndarray
-    stage_sign: np.ndarray
+    stages: kernels.Boundary  # the rotary stages (no velocity constraints in statics)
     fixed: np.ndarray
     dof_scale: np.ndarray     # residual scale per DOF (EI / L^2 for positions, EI / L for angles)
     dof_length: np.ndarray    # natural size of each DOF (L for positions, 1 rad for angles)
@@ -209,7 +211,7 @@ class _Problem:
         size[3::4] = 1.0
         return cls(mat, rod.link_on.copy(), rod.rest_lengths.copy(),
                    np.array([mat.stretch_stiffness, ei, mat.twist_stiffness]),
-                   bc.stage_link, bc.stage_axis, bc.stage_angle, bc.stage_sign,
+                   kernels.stages_only(bc.stage_link, bc.stage_axis, bc.stage_angle, bc.stage_sign),
                    fixed_dofs(rod.n_vertices), scale, size, ei / length, roundoff_residual(mat, rod.n_links))
 
     def evaluate(self, state: _State) -> tuple[float, np.ndarray, np.ndarray]:
@@ -217,10 +219,8 @@ class _Problem:
         force = np.zeros_like(state.x)
         torque = np.zeros_like(state.theta)
         energy = np.zeros(kernels.N_ENERGY)
-        kernels.internal_forces(state.x, state.theta, self.link_on, state.tangent, state.length,
-                                state.kb, state.ref_twist, state.d1, self.rest_length,
-                                self.stiffness, self.stage_link, self.stage_axis,
-                                self.stage_angle, force, torque, energy)
+        kernels.internal_forces(state.geometry(self.link_on, self.rest_length), self.stiffness,
+                                self.stages, force, torque, energy)
         gradient = np.empty(n_dofs(state.x.shape[0]))
         interleave(-force, -torque, gradient)
         gradient[self.fixed] = 0.0
@@ -229,8 +229,8 @@ class _Problem:
     def hessian(self, state: _State) -> np.ndarray:
         """Banded Hessian (2 BANDWIDTH + 1, 4M-1) with the fixed DOFs eliminated (identity rows and columns)."""
         band = np.empty((2 * BANDWIDTH + 1, n_dofs(state.x.shape[0])))
-        assemble_hessian(self.link_on, state.tangent, state.length, state.kb, state.ref_twist,
-                         state.theta, self.rest_length, self.stiffness, self.stage_link, band)
+        assemble_hessian(state.geometry(self.link_on, self.rest_length), self.stiffness,
+                         self.stages.stage_link, band)
         eliminate_dofs(band, self.fixed)
         return band
 
@@ -238,10 +238,7 @@ class _Problem:
         """Curvature [1/m] and twist density [rad/m] per vertex (M,), as dynamics.twist_density gives them."""
         curvature = np.zeros(rod.n_vertices)
         density = np.zeros(rod.n_vertices)
-        kernels.joint_measures(rod.link_on, rod._kb, rod.reference_twist, rod.twist,
-                               rod.rest_lengths, rod.d1, rod.tangents, self.stage_link,
-                               self.stage_axis, self.stage_angle, self.stage_sign, curvature,
-                               density)
+        kernels.joint_measures(rod.geometry(), self.stages, curvature, density)
         return curvature, density
 
     def residual(self, gradient: np.ndarray) -> float:
@@ -307,7 +304,7 @@ def _move(problem: _Problem, point: _Point, step: np.ndarray) -> _Point:
     dx = np.empty_like(point.state.x)
     dtheta = np.empty_like(point.state.theta)
     deinterleave(step, dx, dtheta)
-    return _Point.at(problem, point.state.moved(dx, dtheta, problem.link_on))
+    return _Point.at(problem, point.state.moved(dx, dtheta, problem.link_on, problem.rest_length))
 
 
 def _sufficient_decrease(problem: _Problem, start: _Point, slope: float) -> float:
@@ -550,7 +547,7 @@ def _stable_equilibrium(problem: _Problem, state: _State, tol: float, max_iter: 
         dx = np.empty_like(point.state.x)
         dtheta = np.empty_like(point.state.theta)
         deinterleave(_escape_step(problem, point, upper), dx, dtheta)
-        state = point.state.moved(dx, dtheta, problem.link_on)
+        state = point.state.moved(dx, dtheta, problem.link_on, problem.rest_length)
     raise AssertionError("unreachable")
 
 
@@ -830,8 +827,8 @@ def end_distance_derivative(eq: Equilibrium) -> tuple[np.ndarray, np.ndarray]:
     state = _State.of_rod(eq.rod)
     n = n_dofs(state.x.shape[0])
     full = np.empty((2 * BANDWIDTH + 1, n))
-    assemble_hessian(problem.link_on, state.tangent, state.length, state.kb, state.ref_twist,
-                     state.theta, problem.rest_length, problem.stiffness, problem.stage_link, full)
+    assemble_hessian(state.geometry(problem.link_on, problem.rest_length), problem.stiffness,
+                     problem.stages.stage_link, full)
     end_x = 4 * (state.x.shape[0] - 1)
     column = np.zeros(n)
     rows = np.arange(max(0, end_x - BANDWIDTH), end_x + 1)

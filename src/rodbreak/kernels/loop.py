@@ -1,0 +1,177 @@
+"""The compiled time loop: velocity Verlet for the damped Kirchhoff equations (paper Eq. 1), the
+fracture rule checked before every step, samples written into the history buffers.
+
+The twist damping 4 b rho I omega_3 (Eq. 1b; per edge 2 b times its polar inertia times
+d theta / dt) is integrated exactly in two half steps around each Verlet step. Rotary inertia
+of bending is neglected (Euler-Bernoulli). Every function takes the named containers of
+kernels.arrays: Geometry (geo), Inertia (inr), Constants (const), Boundary (bc), FractureRule
+(rule), Openings (op), HistoryBuffers (hist), Clock (clk).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .elastic import internal_forces
+from .fracture import COH_END_STEP, cohesive_forces, find_fracture_averaged
+from .frames import joint_measures, update_frames
+from .layout import (E_DISSIPATED, E_KIN_ROT, E_KIN_TRANS, FAST, MAX_STRAIN, N_ENERGY,
+                     STATUS_BLOWUP, STATUS_NONFINITE, STATUS_OK, STATUS_OPENED, STATUS_STOPPED)
+
+
+@njit(cache=True)
+def kinetic_energy(inr, energy):
+    """Translational and rotational kinetic energy [J] into energy[0:2]."""
+    v, omega, vertex_mass, link_inertia = inr.v, inr.omega, inr.vertex_mass, inr.link_inertia
+    et = 0.0
+    for i in range(v.shape[0]):
+        et += 0.5 * vertex_mass[i] * (v[i, 0] ** 2 + v[i, 1] ** 2 + v[i, 2] ** 2)
+    er = 0.0
+    for j in range(omega.shape[0]):
+        er += 0.5 * link_inertia[j] * omega[j] ** 2
+    energy[E_KIN_TRANS] = et
+    energy[E_KIN_ROT] = er
+
+
+@njit(cache=True)
+def apply_constraints(inr, bc):
+    """Impose the prescribed velocity components v . n = speed on constrained vertices; zero frozen ones."""
+    v, con_vertex, con_normal, con_speed = inr.v, bc.con_vertex, bc.con_normal, bc.con_speed
+    for r in range(con_vertex.shape[0]):
+        i = con_vertex[r]
+        p = (v[i, 0] * con_normal[r, 0] + v[i, 1] * con_normal[r, 1] + v[i, 2] * con_normal[r, 2]
+             - con_speed[r])
+        for k in range(3):
+            v[i, k] -= p * con_normal[r, k]
+    for i in range(v.shape[0]):
+        if inr.frozen_vertex[i]:
+            v[i, 0] = v[i, 1] = v[i, 2] = 0.0
+
+
+@njit(cache=True)
+def state_is_bad(geo):
+    """STATUS_NONFINITE if positions are not finite, STATUS_BLOWUP if an edge strain passed MAX_STRAIN."""
+    x, length, rest_length, link_on = geo.x, geo.length, geo.rest_length, geo.link_on
+    for i in range(x.shape[0]):
+        if not (math.isfinite(x[i, 0]) and math.isfinite(x[i, 1]) and math.isfinite(x[i, 2])):
+            return STATUS_NONFINITE
+    for j in range(link_on.shape[0]):
+        if link_on[j] and abs(length[j] / rest_length[j] - 1.0) > MAX_STRAIN:
+            return STATUS_BLOWUP
+    return STATUS_OK
+
+
+@njit(cache=True, fastmath=FAST)
+def verlet_step(geo, inr, const, bc, op, dt, time_next, force, torque, energy):
+    """One velocity-Verlet step (twist damping split exactly around it); force/torque hold the old values on entry."""
+    x, theta, link_on = geo.x, geo.theta, geo.link_on
+    v, omega, vertex_mass, link_inertia = inr.v, inr.omega, inr.vertex_mass, inr.link_inertia
+    frozen_link = inr.frozen_link
+    stage_angle, stage_rate = bc.stage_angle, bc.stage_rate
+    decay = math.exp(-const.twist_damping * dt)  # half step of omega' = -2 b omega
+    lost = 0.5 * (1.0 - decay * decay)  # fraction of rotational kinetic energy damped per half step
+    damped = 0.0  # twice the rotational kinetic energy removed by the damping, before `lost`
+    n = x.shape[0]
+    for j in range(theta.shape[0]):
+        damped += link_inertia[j] * omega[j] * omega[j]
+        omega[j] *= decay
+        if frozen_link[j] or not link_on[j]:
+            omega[j] = 0.0
+        else:
+            omega[j] += 0.5 * dt * torque[j] / link_inertia[j]
+        theta[j] += dt * omega[j]
+    for i in range(n):
+        if vertex_mass[i] > 0.0:
+            for k in range(3):
+                v[i, k] += 0.5 * dt * force[i, k] / vertex_mass[i]
+    apply_constraints(inr, bc)
+    for i in range(n):
+        for k in range(3):
+            x[i, k] += dt * v[i, k]
+    for s in range(stage_angle.shape[0]):
+        stage_angle[s] += dt * stage_rate[s]
+    update_frames(geo)
+    internal_forces(geo, const.stiffness, bc, force, torque, energy)
+    if op.steps.shape[0] > 0:
+        cohesive_forces(op, time_next, geo, const.stiffness, force, torque, energy, True)
+    for i in range(n):
+        if vertex_mass[i] > 0.0:
+            for k in range(3):
+                v[i, k] += 0.5 * dt * force[i, k] / vertex_mass[i]
+    apply_constraints(inr, bc)
+    for j in range(theta.shape[0]):
+        if frozen_link[j] or not link_on[j]:
+            omega[j] = 0.0
+        else:
+            omega[j] += 0.5 * dt * torque[j] / link_inertia[j]
+        damped += link_inertia[j] * omega[j] * omega[j]
+        omega[j] *= decay
+    energy[E_DISSIPATED] += lost * damped
+
+
+@njit(cache=True)
+def record_sample(k, time, geo, inr, bc, energy, hist):
+    """Store sample k of the history (time, positions, twist, curvature, twist density, energies)."""
+    kinetic_energy(inr, energy)
+    hist.times[k] = time
+    x, theta = geo.x, geo.theta
+    for i in range(x.shape[0]):
+        for c in range(3):
+            hist.positions[k, i, c] = x[i, c]
+    for j in range(theta.shape[0]):
+        hist.twist[k, j] = theta[j]
+    joint_measures(geo, bc, hist.curvature[k], hist.twist_density[k])
+    for c in range(N_ENERGY):
+        hist.energies[k, c] = energy[c]
+
+
+@njit(cache=True)
+def integrate(geo, inr, const, bc, rule, op, hist, clk, energy):
+    """Verlet steps clk.step0+1 .. clk.n_steps, with the fracture rule checked before every step if rule.on.
+
+    Stops as soon as a candidate joint reaches its critical stress (returns it, the state
+    unchanged after the check) or at n_steps. Samples at global steps divisible by sample_every
+    (not the entry step if skip_entry_sample); energy[E_DISSIPATED] carries over between calls.
+    Opening cracks carry their decaying moments; the loop returns STATUS_OPENED with vertex = k
+    when crack k is through. The criterion averages the stress over the checks held in
+    rule.ring (find_fracture_averaged). Returns (status, step, n_samples, vertex, stress).
+    """
+    t0, dt, step0, n_steps = clk.t0, clk.dt, clk.step0, clk.n_steps
+    n = geo.x.shape[0]
+    force = np.zeros((n, 3))
+    torque = np.zeros(geo.theta.shape[0])
+    update_frames(geo)
+    internal_forces(geo, const.stiffness, bc, force, torque, energy)
+    if op.steps.shape[0] > 0:
+        cohesive_forces(op, t0 + step0 * dt, geo, const.stiffness, force, torque, energy, False)
+    step = step0
+    n_samples = 0
+    while True:
+        if step % clk.sample_every == 0 and n_samples < hist.times.shape[0] and (
+                step > step0 or not clk.skip_entry_sample):
+            record_sample(n_samples, t0 + step * dt, geo, inr, bc, energy, hist)
+            n_samples += 1
+        if rule.on:
+            vertex, stress = find_fracture_averaged(rule, geo, step)
+            if vertex >= 0:
+                status = state_is_bad(geo)
+                if status != STATUS_OK:
+                    return status, step, n_samples, -1, 0.0
+                return STATUS_STOPPED, step, n_samples, vertex, stress
+        if step >= n_steps:
+            return STATUS_OK, step, n_samples, -1, 0.0
+        verlet_step(geo, inr, const, bc, op, dt, t0 + (step + 1) * dt, force, torque, energy)
+        step += 1
+        if step % clk.check_every == 0 or step == n_steps:
+            status = state_is_bad(geo)
+            if status != STATUS_OK:
+                return status, step, n_samples, -1, 0.0
+        for k in range(op.steps.shape[0]):
+            if step >= op.steps[k, COH_END_STEP]:
+                status = state_is_bad(geo)
+                if status != STATUS_OK:
+                    return status, step, n_samples, -1, 0.0
+                return STATUS_OPENED, step, n_samples, k, 0.0
