@@ -6,7 +6,8 @@
 Each case is a flat dict of numbers (fragments, event times and positions, kappa_c, C, energies,
 equilibrium measures, calibrated constants). --check prints, per case, the largest relative
 difference and exits 1 where one exceeds --rtol (default 1e-12); "bitwise" where all are equal.
-Events in the same time step are compared as a set (normalise).
+Events in the same time step are compared as a set (normalise); keys a later version adds
+(new outputs) are not compared.
 """
 
 from __future__ import annotations
@@ -152,8 +153,8 @@ def compare(recorded: dict, now: dict, rtol: float) -> int:
         ref = normalise(ref)
         new = now.get(name)
         new = None if new is None else normalise(new)
-        if new is None or set(new) != set(ref):
-            print(f"{name}: keys differ ({sorted(set(ref) ^ set(new or {}))[:6]})")
+        if new is None or not set(ref) <= set(new):
+            print(f"{name}: recorded keys missing ({sorted(set(ref) - set(new or {}))[:6]})")
             bad += 1
             continue
         worst, where = 0.0, ""

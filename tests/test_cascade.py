@@ -190,3 +190,20 @@ def test_shape_imperfection_is_smooth_normal_and_the_same_on_every_mesh():
                            for _ in range(400)])
     # E|u|^2 = amplitude^2 (the sum over vertices of sin^2 is M/2 up to the ends: 1 % at M = 101)
     assert np.sqrt(mean_square) == pytest.approx(amplitude, rel=0.04)
+
+
+def test_every_event_names_the_gap_link_its_crack_became():
+    # the link index, not a match by arc length: each crack is one gap of the final layout, at
+    # the event's position, and the gaps are exactly the events' links
+    for result in (cascade.replay(MAT, 0.18, 0.0, min_fragment_length=LAM, fracture_model="paper",
+                                  n_elements=50, strength_disorder=0.03, seed=3, measure_C=False),
+                   cascade.replay(MAT, 0.18, 0.0, min_fragment_length=0.02, n_elements=200,
+                                  measure_C=False)):
+        links = np.array([e.link for e in result.events])
+        gaps = np.flatnonzero(~result.final.link_on)
+        assert sorted(links.tolist()) == gaps.tolist()
+        s = result.final.arc_length
+        for e in result.events:
+            assert s[e.link] == pytest.approx(e.position, abs=1e-12)
+            assert s[e.link + 1] == pytest.approx(e.position, abs=1e-12)  # both sides of the crack
+    assert result.C is None and result.C_peak is None  # not measured when not asked for

@@ -12,17 +12,17 @@ from __future__ import annotations
 import copy
 import math
 from dataclasses import dataclass, field, replace
-from functools import cached_property
 
 import numpy as np
 
 from . import kernels, theory
 from .boundary import Assembled, assemble
 from .dynamics import (SimulationError, blow_up_message, check_history_memory,
-                       check_time_step, chunk_steps, energy_history, impose_boundary_velocities)
+                       check_time_step, chunk_steps, impose_boundary_velocities)
 from .fracture import (FractureModel, criterion_code, criterion_name, fracture_candidates,
                        stress_profile)
 from .fracture import fracture_model as make_fracture_model
+from .history import History, concatenate
 from .material import ParameterError, require_nonnegative, require_positive
 from .resolution import auto_time_step, resolve
 from .rod import Rod
@@ -48,7 +48,8 @@ class FractureEvent:
     compared (averaged over the incubation time in the dynamic model) and the critical stress
     there [Pa], the piece that broke (index along the rod at that time) and the elastic energy
     the crack released [J] (paper model: the bending and twist energy of the broken joint;
-    dynamic model: the work released while the crack opened; never negative)."""
+    dynamic model: the work released while the crack opened; never negative), and the link the
+    crack became in the final vertex layout (the gap link; -1 while it is not cut)."""
 
     time: float
     position: float
@@ -56,35 +57,28 @@ class FractureEvent:
     critical_stress: float
     piece: int
     released_energy: float
+    link: int = -1
 
     def as_dict(self) -> dict:
         """JSON-ready fields with units in the names."""
         return {"time_s": self.time, "position_m": self.position, "stress_pa": self.stress,
                 "critical_stress_pa": self.critical_stress, "piece": self.piece,
-                "released_energy_j": self.released_energy}
+                "released_energy_j": self.released_energy, "link": self.link}
 
 
 @dataclass
-class CascadeResult:
-    """A cascade: fracture events, fragments, and the sampled history in the final vertex layout.
-
-    times (S,) [s]; positions (S, M, 3) [m]; twist (S, M-1) [rad] (NaN on cracks before they
-    opened); curvature, twist_density, stress (S, M) [1/m, rad/m, Pa];
-    energies (S, 6) [J] in dynamics.ENERGY_NAMES order; arc_length (M,) [m] of the final vertices.
-    kappa_c [1/m] and sigma_c [Pa] are the curvature and critical stress of the first fracture;
-    C = max curvature after it / kappa_c (paper, text before Eq. 7) is computed when first asked
-    for, by a companion run from the moment of the first fracture with no further cracks.
+class CascadeResult(History):
+    """A cascade: its History in the final vertex layout (history.History), the effective
+    stress history (S, M) [Pa], fracture events, fragments, arc_length (M,) [m] of the final
+    vertices. kappa_c [1/m] and sigma_c [Pa] are the curvature and critical stress of the first
+    fracture; C = max curvature after it / kappa_c (paper, text before Eq. 7) and C_peak come
+    from a companion run without further cracks (binary_fracture_ratio), made where run_cascade
+    was asked to measure them (None otherwise, and without a fracture).
     """
 
     events: list[FractureEvent]
     fragment_lengths: np.ndarray
-    times: np.ndarray
-    positions: np.ndarray
-    twist: np.ndarray
-    curvature: np.ndarray
-    twist_density: np.ndarray
     stress: np.ndarray
-    energies: np.ndarray
     arc_length: np.ndarray
     kappa_c: float
     sigma_c: float
@@ -94,28 +88,8 @@ class CascadeResult:
     frozen_kinetic_energy: float = 0.0
     criterion: str = "paper"
     settings: dict = field(default_factory=dict)
-    after_first_fracture: object | None = None
-
-    @cached_property
-    def _curvature_ratios(self) -> tuple[float, float] | None:
-        """(C, C_peak) from the companion run, or None without a fracture."""
-        if self.after_first_fracture is None:
-            return None
-        return _post_fracture_curvature_ratio(self.after_first_fracture)
-
-    @property
-    def C(self) -> float | None:
-        """max curvature after the first fracture / kappa_c, before the bending waves reach the held
-        ends; with an incubation time (dynamic model) the curvature averaged over it, as the
-        criterion sees it (C_peak is the instantaneous maximum)."""
-        ratios = self._curvature_ratios
-        return None if ratios is None else ratios[0]
-
-    @property
-    def C_peak(self) -> float | None:
-        """As C with the instantaneous curvature (the paper's definition; equal to C for the paper model)."""
-        ratios = self._curvature_ratios
-        return None if ratios is None else ratios[1]
+    C: float | None = None
+    C_peak: float | None = None
 
     @property
     def n_fragments(self) -> int:
@@ -126,10 +100,6 @@ class CascadeResult:
     def released_energy(self) -> float:
         """Elastic energy released by all cracks [J]."""
         return float(sum(e.released_energy for e in self.events))
-
-    def energy(self, name: str) -> np.ndarray:
-        """One energy history (S,) [J] by name (dynamics.energy_history)."""
-        return energy_history(self.energies, name)
 
     def summary(self) -> dict:
         """JSON-ready summary: n_fragments, fragment_lengths_m, events, kappa_c_per_m, sigma_c_pa, C."""
@@ -147,14 +117,10 @@ class CascadeResult:
 
 @dataclass
 class _Segment:
-    """History of the run between two fractures, in that stretch's vertex layout."""
+    """History of the run between two fractures, in that stretch's vertex layout (it had seen
+    the first n_inserts vertex insertions)."""
 
-    times: np.ndarray
-    positions: np.ndarray
-    twist: np.ndarray
-    curvature: np.ndarray
-    twist_density: np.ndarray
-    energies: np.ndarray
+    history: History
     n_inserts: int
 
 
@@ -252,20 +218,19 @@ def _final_index_maps(inserts: list[int], n_final: int, n_seen: int) -> tuple[np
     return vertex, link
 
 
-def _merge(segments: list[_Segment], inserts: list[int], n_final: int) -> dict:
+def _in_final_layout(seg: _Segment, inserts: list[int], n_final: int) -> History:
+    """A stretch's history with its vertices and links mapped to the final layout."""
+    vmap, lmap = _final_index_maps(inserts, n_final, seg.n_inserts)
+    h = seg.history
+    twist = h.twist[:, np.maximum(lmap, 0)]
+    twist[:, lmap < 0] = np.nan
+    return History(h.times, h.positions[:, vmap], twist, h.curvature[:, vmap],
+                   h.twist_density[:, vmap], h.energies)
+
+
+def _merge(segments: list[_Segment], inserts: list[int], n_final: int) -> History:
     """Concatenate the stretches' histories in the final vertex layout."""
-    out = {k: [] for k in ("times", "positions", "twist", "curvature", "twist_density", "energies")}
-    for seg in segments:
-        vmap, lmap = _final_index_maps(inserts, n_final, seg.n_inserts)
-        out["times"].append(seg.times)
-        out["energies"].append(seg.energies)
-        out["positions"].append(seg.positions[:, vmap])
-        out["curvature"].append(seg.curvature[:, vmap])
-        out["twist_density"].append(seg.twist_density[:, vmap])
-        twist = seg.twist[:, np.maximum(lmap, 0)]
-        twist[:, lmap < 0] = np.nan
-        out["twist"].append(twist)
-    return {k: np.concatenate(v) for k, v in out.items()}
+    return concatenate([_in_final_layout(seg, inserts, n_final) for seg in segments])
 
 
 def _run_stretch(state: Rod, bc: Assembled, sigma_c: np.ndarray, candidates: np.ndarray,
@@ -293,7 +258,7 @@ def _run_stretch(state: Rod, bc: Assembled, sigma_c: np.ndarray, candidates: np.
         o.state = row.copy()
     if status not in (kernels.STATUS_OK, kernels.STATUS_STOPPED, kernels.STATUS_OPENED):
         raise SimulationError(blow_up_message("cascade", status, step, t0 + step * dt, dt, state))
-    segment = _Segment(*(a[:got] for a in hist), n_inserts=n_inserts)
+    segment = _Segment(History(*(a[:got] for a in hist)), n_inserts)
     return status, step, int(vertex), float(stress), segment
 
 
@@ -430,8 +395,12 @@ class _CascadeRun:
         for o in self.openings:
             if o.vertex > vertex:
                 o.vertex += 1
+        for k, e in enumerate(self.events):  # the new gap is link `vertex`: later links shift
+            if e.link >= vertex:
+                self.events[k] = replace(e, link=e.link + 1)
         self.bc = _assemble_at(self.state, self.boundary, self.step * self.dt)
-        self.events[event] = replace(self.events[event], released_energy=max(float(released), 0.0))
+        self.events[event] = replace(self.events[event], released_energy=max(float(released), 0.0),
+                                     link=vertex)
         if self.freeze_fragments:
             self.frozen_kinetic += _freeze_loose_pieces(self.state, self.bc)
 
@@ -451,7 +420,7 @@ class _CascadeRun:
         twin.skip_entry = True
         return twin
 
-    def history(self) -> dict:
+    def history(self) -> History:
         """The sampled history in the final vertex layout."""
         return _merge(self.segments, self.inserts, self.state.n_vertices)
 
@@ -460,7 +429,8 @@ def run_cascade(rod: Rod, boundary, sigma_c, min_fragment_length: float, *,
                 criterion: str = "paper", duration: float = 2e-3, dt: float | None = None,
                 sample_interval: float | None = 1e-5, freeze_fragments: bool = True,
                 strength_disorder: float = 0.0, seed: int | None = None, stop_when_done: bool = True,
-                fracture_model: "str | FractureModel | None" = None) -> CascadeResult:
+                fracture_model: "str | FractureModel | None" = None,
+                measure_C: bool = True) -> CascadeResult:
     """Run the cascade from a loaded rod (copied) under its boundary conditions.
 
     sigma_c: critical stress [Pa] (float, or "replay": the rod's own peak stress, so that it
@@ -513,9 +483,12 @@ def run_cascade(rod: Rod, boundary, sigma_c, min_fragment_length: float, *,
         run.openings.remove(opening)
         run._split(opening.vertex, float(opening.state[kernels.COH_WORK]), opening.event)
     history = run.history()
-    stress_hist = stress_profile(history["curvature"], history["twist_density"], mat, criterion)
+    stress_hist = stress_profile(history.curvature, history.twist_density, mat, criterion)
     state = run.state
+    ratios = (binary_fracture_ratio(run.after_first) if measure_C and run.after_first is not None
+              else (None, None))
     return CascadeResult(
+        **vars(history), C=ratios[0], C_peak=ratios[1],
         events=run.events, fragment_lengths=state.piece_lengths(), stress=stress_hist,
         arc_length=state.arc_length, kappa_c=run.kappa_c, sigma_c=nominal,
         min_fragment_length=lam, initial=initial, final=state,
@@ -524,12 +497,11 @@ def run_cascade(rod: Rod, boundary, sigma_c, min_fragment_length: float, *,
                   "strength_disorder": strength_disorder, "shape_disorder": 0.0,
                   "shape_relaxation": 0.0,
                   "seed": seed, "n_elements": int(rod.n_elements), "dt_s": dt,
-                  "edges_per_lambda": lam * rod.n_elements / mat.length, **model.summary(mat)},
-        after_first_fracture=run.after_first, **history)
+                  "edges_per_lambda": lam * rod.n_elements / mat.length, **model.summary(mat)})
 
 
-def _post_fracture_curvature_ratio(run: _CascadeRun) -> tuple[float, float]:
-    """C: max curvature at joints where a second crack would be admissible, over the time the
+def binary_fracture_ratio(run: _CascadeRun) -> tuple[float, float]:
+    """(C, C_peak) from a run just after its first crack started. C: max curvature at joints where a second crack would be admissible, over the time the
     bending waves at k_0 = 2 pi / lambda take to reach the held ends, without further fracture.
     With an incubation time the curvature is averaged over it first, as the criterion averages
     the stress (before the crack the rod was at rest, so the window is padded with the start)."""
@@ -546,7 +518,7 @@ def _post_fracture_curvature_ratio(run: _CascadeRun) -> tuple[float, float]:
     every = int(np.ceil(n_steps * 7 * state.n_vertices * 8 / C_HISTORY_BYTES))
     probe.sample_every = max(1, min(every, window // 10)) if window > 1 else 1
     probe.run(run.step + n_steps, False, False)
-    curvature = probe.history()["curvature"]
+    curvature = probe.history().curvature
     ok = fracture_candidates(probe.state, lam, [o.vertex for o in probe.openings])
     if not np.any(ok) or curvature.size == 0:
         return float("nan"), float("nan")

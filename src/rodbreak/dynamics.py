@@ -13,25 +13,9 @@ import numpy as np
 
 from . import kernels
 from .boundary import Assembled, assemble
+from .history import ENERGY_NAMES, History  # noqa: F401
 from .material import ParameterError, require_positive
 from .rod import Rod
-
-ENERGY_NAMES = ("kinetic_translational", "kinetic_rotational", "stretch", "bend", "twist",
-                "dissipated")
-
-
-ENERGY_GROUPS = {"kinetic": (0, 1), "elastic": (2, 3, 4), "total": (0, 1, 2, 3, 4)}
-
-
-def energy_history(energies: np.ndarray, name: str) -> np.ndarray:
-    """One column of an (S, 6) energy history [J] by name (ENERGY_NAMES), or the sums 'kinetic',
-    'elastic' and 'total' (kinetic + elastic)."""
-    if name in ENERGY_GROUPS:
-        return energies[:, list(ENERGY_GROUPS[name])].sum(axis=1)
-    if name not in ENERGY_NAMES:
-        raise ParameterError(f"energy name must be one of {ENERGY_NAMES + tuple(ENERGY_GROUPS)}, got {name!r}")
-    return energies[:, ENERGY_NAMES.index(name)]
-
 
 class SimulationError(RuntimeError):
     """A run produced non-finite or exploded values; the message names the step, time and remedy."""
@@ -92,30 +76,13 @@ def check_time_step(rod: Rod, dt: float) -> float:
 
 
 @dataclass
-class DynamicsResult:
-    """Sampled history of a run: times (S,) [s], positions (S, M, 3) [m], twist (S, M-1) [rad],
-    curvature and twist_density (S, M) [1/m, rad/m], energies (S, 6) [J] in ENERGY_NAMES order
-    (the last, 'dissipated', is the work of the twist damping since the start);
-    the final rod state; dt [s] and n_steps."""
+class DynamicsResult(History):
+    """A run of plain dynamics: its History (see history.History), the final rod state, dt [s]
+    and n_steps."""
 
-    times: np.ndarray
-    positions: np.ndarray
-    twist: np.ndarray
-    curvature: np.ndarray
-    twist_density: np.ndarray
-    energies: np.ndarray
     final: Rod
     dt: float
     n_steps: int
-
-    def energy(self, name: str) -> np.ndarray:
-        """One energy history (S,) [J] by name (see energy_history)."""
-        return energy_history(self.energies, name)
-
-    @property
-    def total_energy(self) -> np.ndarray:
-        """Kinetic plus elastic energy at each sample (S,) [J]."""
-        return self.energy("total")
 
 
 def impose_boundary_velocities(rod: Rod, bc: Assembled) -> None:

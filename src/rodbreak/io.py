@@ -5,8 +5,7 @@ target's folder, then os.replace onto the target, so a crash half-way never leav
 file nor clobbers an existing one. SI units in every file; units are named in HDF5 'units'
 attributes and in the VTK array names.
 
-This module also holds the small "history views" that files, figures and movies share: the
-stress history of a result, which cracks are open at each sample, and the pieces at a sample.
+The views of a history that files, figures and movies share are in history.py.
 """
 
 from __future__ import annotations
@@ -27,10 +26,12 @@ import h5py
 import numpy as np
 import pandas as pd
 
+from .history import (ENERGY_NAMES, History, final_link_on, history_stress, material_of,  # noqa: F401
+                      nearest_samples, open_cracks, pieces_at, result_arc_length, sample_indices)
 from .material import Material, ParameterError
 
 FORMAT = "rodbreak-trajectory"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2  # 2: events carry the link their crack became
 
 #: Sampled histories stored as datasets, with their units.
 HISTORY_UNITS = {"times": "s", "positions": "m", "twist": "rad", "curvature": "1/m",
@@ -46,8 +47,9 @@ ROD_ARRAYS = ("positions", "velocities", "twist", "twist_rate", "d1", "tangents"
               "rest_lengths", "reference_twist", "frozen_vertex", "frozen_link")
 #: Compound type of the /events table (SI: s, m, Pa, Pa, index, J).
 EVENT_DTYPE = np.dtype([("time", "<f8"), ("position", "<f8"), ("stress", "<f8"),
-                        ("critical_stress", "<f8"), ("piece", "<i8"), ("released_energy", "<f8")])
-EVENT_UNITS = ("s", "m", "Pa", "Pa", "1", "J")
+                        ("critical_stress", "<f8"), ("piece", "<i8"), ("released_energy", "<f8"),
+                        ("link", "<i8")])
+EVENT_UNITS = ("s", "m", "Pa", "Pa", "1", "J", "1")
 #: Cascade-level scalars stored as root attributes when the result has them.
 RESULT_SCALARS = ("criterion", "sigma_c", "kappa_c", "min_fragment_length",
                   "frozen_kinetic_energy", "dt", "n_steps")
@@ -65,15 +67,22 @@ VTK_TWIST_DENSITY, VTK_ARC_LENGTH = "twist_density_rad_per_m", "arc_length_m"
 
 @contextmanager
 def atomic_path(path) -> Iterator[Path]:
-    """Yield a temporary path beside path (same suffix); os.replace it onto path if the block succeeds, delete it otherwise."""
+    """Yield a temporary path beside path ('.<name>.rodbreak-partial-*.tmp<suffix>': same suffix);
+    when the block succeeds, fsync it, os.replace it onto path and fsync the folder (where the OS
+    allows: POSIX); delete it otherwise."""
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp" + target.suffix,
+    fd, tmp_name = tempfile.mkstemp(prefix=f".{target.name}.rodbreak-partial-", suffix=".tmp" + target.suffix,
                                     dir=target.parent)
     os.close(fd)
     tmp = Path(tmp_name)
     try:
         yield tmp
+        fd = os.open(tmp, os.O_RDWR)
+        try:
+            os.fsync(fd)  # the data on disk before the name points at it
+        finally:
+            os.close(fd)
         umask = os.umask(0)
         os.umask(umask)
         os.chmod(tmp, 0o666 & ~umask)
@@ -81,12 +90,23 @@ def atomic_path(path) -> Iterator[Path]:
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
+    try:  # the rename on disk too; Windows cannot open a folder (nor needs to)
+        fd = os.open(target.parent, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
 
 
 @contextmanager
 def atomic_write(path, mode: str = "w", encoding: str | None = "utf-8",
                  newline: str | None = None) -> Iterator[IO]:
-    """Yield an open file (mode 'w' text or 'wb' binary) that replaces path atomically when the block succeeds."""
+    """Yield an open file (mode 'w' text or 'wb' binary) that replaces path atomically, fsynced
+    (atomic_path), when the block succeeds."""
     if mode not in ("w", "wb"):
         raise ParameterError(f"mode must be 'w' or 'wb', got {mode!r}")
     with atomic_path(path) as tmp:
@@ -125,112 +145,6 @@ def dump_json(value, path, indent: int = 2) -> Path:
     with atomic_write(path, "w") as fh:
         json.dump(json_ready(value), fh, indent=indent, allow_nan=False)
     return Path(path)
-
-
-def material_of(result) -> Material:
-    """The Material of a result (CascadeResult, DynamicsResult, Trajectory or Equilibrium)."""
-    material = getattr(result, "material", None)
-    if isinstance(material, Material):
-        return material
-    for name in ("final", "rod"):
-        rod = getattr(result, name, None)
-        if rod is not None:
-            return rod.material
-    raise ParameterError("result must carry a material (a .material, .final or .rod), got "
-                         f"{type(result).__name__}")
-
-
-def history_stress(result) -> np.ndarray:
-    """Effective stress history (S, M) [Pa]: the result's own, else Eq. 2 from curvature and twist density."""
-    stress = getattr(result, "stress", None)
-    if stress is not None:
-        return np.asarray(stress)
-    from .fracture import stress_profile
-
-    criterion = getattr(result, "criterion", None) or "paper"
-    return stress_profile(result.curvature, result.twist_density, material_of(result), criterion)
-
-
-def final_link_on(result) -> np.ndarray:
-    """link_on (M-1,) of the final vertex layout (False at cracks)."""
-    final = getattr(result, "final", None)
-    if final is not None:
-        return np.asarray(final.link_on, dtype=bool)
-    return np.asarray(result.link_on, dtype=bool)
-
-
-def result_arc_length(result) -> np.ndarray:
-    """Rest arc length of every final vertex (M,) [m] (both copies of a cracked vertex share it)."""
-    arc = getattr(result, "arc_length", None)
-    if arc is not None:
-        return np.asarray(arc, dtype=float)
-    return result.final.arc_length
-
-
-def crack_links(result) -> np.ndarray:
-    """Indices (K,) of the gap links of the final layout, in order along the rod."""
-    return np.flatnonzero(~final_link_on(result))
-
-
-def crack_open_times(result) -> np.ndarray:
-    """Time each crack opened (K,) [s], matched to the fracture events by arc length; -inf where no event matches (a crack older than the history)."""
-    links = crack_links(result)
-    events = list(getattr(result, "events", None) or [])
-    opened = np.full(links.size, -np.inf)
-    if not events or links.size == 0:
-        return opened
-    arc = result_arc_length(result)
-    steps = np.diff(arc)
-    tolerance = 0.25 * float(np.min(steps[steps > 0])) if np.any(steps > 0) else 0.0
-    positions = np.array([e.position for e in events])
-    times = np.array([e.time for e in events])
-    for k, j in enumerate(links):
-        distance = np.abs(positions - arc[j])
-        best = int(np.argmin(distance))
-        if distance[best] <= tolerance:
-            opened[k] = times[best]
-    return opened
-
-
-def open_cracks(result) -> np.ndarray:
-    """(S, M-1) bool: True where link j is a crack already open at sample k (its event time <= times[k])."""
-    times = np.asarray(result.times, dtype=float)
-    links = crack_links(result)
-    out = np.zeros((times.size, final_link_on(result).size), dtype=bool)
-    out[:, links] = crack_open_times(result)[None, :] <= times[:, None]
-    return out
-
-
-def pieces_at(open_row: np.ndarray) -> list[tuple[int, int]]:
-    """(first vertex, last vertex) of each piece when the links flagged in open_row (M-1,) are open cracks."""
-    cuts = np.flatnonzero(np.asarray(open_row, dtype=bool))
-    firsts = np.concatenate(([0], cuts + 1))
-    lasts = np.concatenate((cuts, [open_row.size]))
-    return [(int(a), int(b)) for a, b in zip(firsts, lasts)]
-
-
-def sample_indices(n_samples: int, frames=None) -> np.ndarray:
-    """Sample indices to use: all (None), a count spread evenly over the history (int), or given indices (sequence)."""
-    if frames is None:
-        return np.arange(n_samples)
-    if np.isscalar(frames):
-        if int(frames) != frames or not (1 <= frames <= n_samples):
-            raise ParameterError(f"frames must be an integer in 1..{n_samples} (the number of samples), got {frames!r}")
-        return np.unique(np.round(np.linspace(0, n_samples - 1, int(frames))).astype(int))
-    index = np.asarray(frames)
-    if index.ndim != 1 or index.size == 0 or not np.issubdtype(index.dtype, np.integer) \
-            or np.any(index < 0) or np.any(index >= n_samples):
-        raise ParameterError(f"frames must be sample indices in 0..{n_samples - 1}, got {frames!r}")
-    return index.astype(int)
-
-
-def nearest_samples(times: np.ndarray, wanted) -> np.ndarray:
-    """Index of the sample nearest to each wanted time [s] (T,)."""
-    times = np.asarray(times, dtype=float)
-    wanted = np.atleast_1d(np.asarray(wanted, dtype=float))
-    if not np.all(np.isfinite(wanted)):
-        raise ParameterError(f"times must be finite seconds, got {wanted.tolist()}")
-    return np.abs(times[None, :] - wanted[:, None]).argmin(axis=1)
 
 
 # =======================================================================================
@@ -283,8 +197,23 @@ def _dataset(group, name: str, data, units: str, compression: str | None) -> h5p
 
 def _event_table(events) -> np.ndarray:
     """Fracture events as a structured array (E,) of EVENT_DTYPE."""
-    return np.array([(e.time, e.position, e.stress, e.critical_stress, e.piece, e.released_energy)
-                     for e in events], dtype=EVENT_DTYPE)
+    return np.array([(e.time, e.position, e.stress, e.critical_stress, e.piece, e.released_energy,
+                      e.link) for e in events], dtype=EVENT_DTYPE)
+
+
+def _legacy_links(table: np.ndarray, arc_length: np.ndarray, link_on: np.ndarray) -> np.ndarray:
+    """Links (E,) of the events of a format-1 file, which stored none: the gap link at the
+    event's arc length (within a quarter edge), -1 where there is none."""
+    gaps = np.flatnonzero(~np.asarray(link_on, dtype=bool))
+    steps = np.diff(arc_length)
+    tolerance = 0.25 * float(np.min(steps[steps > 0])) if np.any(steps > 0) else 0.0
+    links = np.full(len(table), -1, dtype=np.int64)
+    for k, position in enumerate(table["position"]):
+        if gaps.size:
+            distance = np.abs(arc_length[gaps] - position)
+            if distance.min() <= tolerance:
+                links[k] = gaps[int(np.argmin(distance))]
+    return links
 
 
 def _write_rod(group, rod, compression: str | None) -> None:
@@ -323,7 +252,6 @@ def save_trajectory(result, path, *, seed: int | None = None, attrs: dict | None
     else settings['seed']), criterion, sigma_c, kappa_c, C, ... plus attrs (your own).
     """
     from . import __version__
-    from .dynamics import ENERGY_NAMES
 
     kind = getattr(result, "kind", None) or _result_kind(result)
     settings = dict(getattr(result, "settings", None) or {})
@@ -376,19 +304,13 @@ def save_trajectory(result, path, *, seed: int | None = None, attrs: dict | None
 
 
 @dataclass
-class Trajectory:
-    """A trajectory read back from HDF5: the arrays of save_trajectory (same names, units and
-    shapes), stress None if not stored; events as FractureEvent list and event_table (E,)
-    structured; material; settings and attrs (root attributes) dicts; final (and initial) Rod."""
+class Trajectory(History):
+    """A trajectory read back from HDF5: its History (the arrays of save_trajectory, same names,
+    units and shapes), stress None if not stored; events as FractureEvent list and event_table
+    (E,) structured; material; settings and attrs (root attributes) dicts; final (and initial) Rod."""
 
     kind: str
-    times: np.ndarray
-    positions: np.ndarray
-    twist: np.ndarray
-    curvature: np.ndarray
-    twist_density: np.ndarray
     stress: np.ndarray | None
-    energies: np.ndarray
     energy_names: tuple
     arc_length: np.ndarray
     link_on: np.ndarray
@@ -454,9 +376,12 @@ def load_trajectory(path) -> Trajectory:
         material = Material(**material_attrs)
         arrays = {name: h5[name][()] for name in HISTORY_UNITS if name in h5}
         table = h5["events"][()]
+        links = (table["link"] if "link" in (table.dtype.names or ())
+                 else _legacy_links(table, h5["arc_length"][()], h5["link_on"][()]))
         events = [FractureEvent(float(r["time"]), float(r["position"]), float(r["stress"]),
                                 float(r["critical_stress"]), int(r["piece"]),
-                                float(r["released_energy"])) for r in table]
+                                float(r["released_energy"]), int(link))
+                  for r, link in zip(table, links)]
         return Trajectory(
             kind=attrs["kind"], stress=arrays.pop("stress", None), **arrays,
             energy_names=tuple(str(n) for n in h5["energies"].attrs["columns"]),

@@ -15,7 +15,8 @@ import imageio.v2 as imageio
 import numpy as np
 from matplotlib.figure import Figure
 
-from .io import atomic_path, history_stress, material_of, open_cracks, sample_indices
+from .history import history_stress, material_of, open_cracks, sample_indices
+from .io import atomic_path
 from .material import ParameterError
 from .plots import (RADIUS_SCALE, DrawnRod, add_scale_bar, add_stress_colorbar, add_tube, bending_plane,
                     crack_marker_size, critical_stress_of, default_gap, drawn_rod,

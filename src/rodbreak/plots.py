@@ -23,8 +23,9 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import FuncFormatter, LogLocator
 from mpl_toolkits.axes_grid1.anchored_artists import AnchoredSizeBar
 
-from .io import (atomic_path, final_link_on, history_stress, material_of, nearest_samples,
-                 open_cracks, pieces_at, result_arc_length)
+from .history import (final_link_on, history_stress, material_of, nearest_samples, open_cracks,
+                      pieces_at, result_arc_length)
+from .io import atomic_path
 from .material import ParameterError
 from .theory import twist_dissipation_time
 
@@ -310,7 +311,7 @@ def plot_cascade_snapshots(result, times=None, *, n_snapshots: int = 5, gap: flo
 def plot_cascade_history(result, *, figsize: tuple[float, float] = (7.0, 7.5), dpi: float = 120) -> Figure:
     """History of a cascade against time [ms]: energies [mJ]; peak stress / sigma_c; a space-time
     map of sigma / sigma_c over arc length [cm]; fracture events marked in every panel."""
-    from .dynamics import ENERGY_NAMES
+    from .history import ENERGY_NAMES
 
     times_ms = np.asarray(result.times) * 1e3
     names = list(getattr(result, "energy_names", ENERGY_NAMES))
