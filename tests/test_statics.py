@@ -31,12 +31,13 @@ def free_residual(eq):
 
 @pytest.mark.parametrize("ratio", [0.95, 0.9, 0.8, 0.75, 0.7, 0.6])
 def test_zero_twist_matches_elastica(ratio):
+    """Elastica closed forms kappa_max L = 4 k K(m), P = 4 K^2 EI / L^2: README: kappa_max within 0.04 % at 50 elements."""
     eq = statics.equilibrium(MAT, ratio * L, 0.0, n_elements=50)
     el = solve_end_distance(ratio * L, L)
     k, kk = math.sqrt(el.m), el.quarter_period
-    assert eq.kappa_max * L == pytest.approx(4 * k * kk, rel=3e-3)
-    assert eq.end_force == pytest.approx(4 * kk ** 2 * EI / L ** 2, rel=5e-3)
-    assert eq.energy == pytest.approx(el.energy(EI), rel=5e-3)
+    assert eq.kappa_max * L == pytest.approx(4 * k * kk, rel=4e-4)
+    assert eq.end_force == pytest.approx(4 * kk ** 2 * EI / L ** 2, rel=3e-3)  # 1.6e-3 at D = 0.6 L
+    assert eq.energy == pytest.approx(el.energy(EI), rel=1.2e-3)                # 6e-4 at D = 0.6 L
     assert eq.peak_index == 25 and eq.out_of_plane == 0.0 and eq.stable
     # stress is pure bending, Eq. 2 with zero twist
     assert eq.peak_stress == pytest.approx(E * R * eq.kappa_max / 2, rel=1e-12)
@@ -46,17 +47,24 @@ def test_zero_twist_matches_elastica(ratio):
 def test_shape_follows_the_elastica():
     eq = statics.equilibrium(MAT, 0.7 * L)
     x, y, _, kappa = solve_end_distance(0.7 * L, L).shape(eq.arc_length)
-    assert np.max(np.abs(eq.positions[:, 0] - x)) < 1e-3 * L
-    assert np.max(np.abs(eq.positions[:, 1] - y)) < 1e-3 * L
-    assert np.max(np.abs(eq.curvature[1:-1] - kappa[1:-1])) < 5e-3 * np.max(kappa)
+    assert np.max(np.abs(eq.positions[:, 0] - x)) < 1e-4 * L   # 4e-5 L at 50 elements
+    assert np.max(np.abs(eq.positions[:, 1] - y)) < 1e-4 * L
+    assert np.max(np.abs(eq.curvature[1:-1] - kappa[1:-1])) < 6e-4 * np.max(kappa)  # 4e-4
 
 
-def test_convergence_with_elements_is_monotone():
+def test_convergence_with_elements_is_second_order():
+    """Refining 50 -> 400 elements: kappa_max and the end force approach the elastica at second order
+    (error / 4 per halving of h, > 3 allowed) until the rod's own extensibility (axial strain ~ 2e-5)
+    is all that separates kappa_max from the inextensible closed form; within 0.04 % at every level."""
     el = solve_end_distance(0.75 * L, L)
-    errors = [abs(statics.equilibrium(MAT, 0.75 * L, n_elements=n).kappa_max / el.kappa_max - 1)
-              for n in (25, 50, 100, 200)]
-    assert all(a > b for a, b in zip(errors, errors[1:])), errors
-    assert errors[0] > 4 * errors[1]  # second order while the discretisation error dominates
+    levels = [statics.equilibrium(MAT, 0.75 * L, n_elements=n) for n in (50, 100, 200, 400)]
+    inextensible = [abs(eq.kappa_max / el.kappa_max - 1) for eq in levels]
+    assert max(inextensible) < 4e-4 and all(a > b for a, b in zip(inextensible, inextensible[1:])), inextensible
+    extensible = [abs(eq.kappa_max / extensible_elastica_kappa(eq) - 1) for eq in levels]
+    assert all(a > 3 * b for a, b in zip(extensible[:3], extensible[1:3])), extensible
+    assert all(a > b for a, b in zip(extensible, extensible[1:])), extensible
+    force = [abs(eq.end_force / el.end_force(EI) - 1) for eq in levels]
+    assert all(a > 3 * b for a, b in zip(force[:3], force[1:3])), force
 
 
 def test_residual_is_tiny_in_the_kernel_forces():
@@ -91,12 +99,16 @@ def twisted_series():
 
 
 def test_peak_stress_grows_with_twist_as_eq2_predicts(twisted_series):
+    """Eq. 2 at the curvature maximum with the rod's uniform twist density (exact), and with the paper's
+    steady-state Tw / L (the density is up to 1.3 % lower, see below: stress within 0.6 %)."""
     peaks = [eq.peak_stress for eq in twisted_series]
     assert all(a < b for a, b in zip(peaks, peaks[1:]))
     for deg, eq in zip(TWISTS_DEG, twisted_series):
-        density = math.radians(deg) / L
-        predicted = R * math.sqrt(E ** 2 * eq.kappa_max ** 2 / 4 + MU ** 2 * density ** 2 / 2)
-        assert eq.peak_stress == pytest.approx(predicted, rel=1e-2), deg
+        density = eq.twist_density.mean()
+        exact = R * math.sqrt(E ** 2 * eq.kappa_max ** 2 / 4 + MU ** 2 * density ** 2 / 2)
+        assert eq.peak_stress == pytest.approx(exact, rel=1e-12), deg
+        steady = R * math.sqrt(E ** 2 * eq.kappa_max ** 2 / 4 + MU ** 2 * (math.radians(deg) / L) ** 2 / 2)
+        assert eq.peak_stress == pytest.approx(steady, rel=6e-3), deg
         assert eq.stable and eq.residual < 1e-7
 
 
@@ -107,7 +119,7 @@ def test_twist_density_is_uniform_and_about_tw_over_l(twisted_series):
         td = eq.twist_density
         assert np.ptp(td) < 1e-6 * density
         # slightly below Tw / L: the non-planar centre line takes part of the imposed rotation
-        assert 0.97 * density < td.mean() < density
+        assert 0.985 * density < td.mean() < density  # 0.9875 at 330 deg
         assert eq.end_torque == pytest.approx(MAT.twist_stiffness * td.mean(), rel=1e-9)
 
 
@@ -151,8 +163,8 @@ def test_solver_leaves_the_straight_saddle(monkeypatch):
     # from a slightly bumped straight rod Newton first lands on the straight compressed twisted
     # rod (a saddle); the stability check must step off it to the buckled minimum
     escapes = []
-    original = statics._escape_step
-    monkeypatch.setattr(statics, "_escape_step", lambda *a: escapes.append(1) or original(*a))
+    original = statics.newton._escape_step
+    monkeypatch.setattr(statics.newton, "_escape_step", lambda *a: escapes.append(1) or original(*a))
     s = np.linspace(0.0, L, 51)
     pos = np.stack([s, 1e-3 * L * np.sin(np.pi * s / L), 0 * s], axis=1)
     eq = statics.equilibrium(MAT, 0.9 * L, math.radians(270), initial=rb.Rod.from_centerline(MAT, pos),
@@ -198,8 +210,9 @@ def test_loading_path_refines_to_the_critical_stress():
     assert path.fracture is path.equilibria[-1]
     assert path.fracture.peak_stress == pytest.approx(sigma, rel=1e-9)
     # against the elastica: kappa_c = 2 sigma / (E r), Eq. 2 at zero twist
+    # kappa_max within 0.04 % (README) moves D there by 0.026 %
     el = solve_max_curvature(2 * sigma / (E * R), L)
-    assert path.fracture_end_distance == pytest.approx(el.end_distance, rel=2e-3)
+    assert path.fracture_end_distance == pytest.approx(el.end_distance, rel=2.6e-4)
 
 
 def test_loading_path_without_stop_and_explicit_distances():
@@ -217,8 +230,10 @@ def test_fracture_end_distance_and_critical_curvature():
     assert eq.end_distance == d and 0.0 < d < L
     kappa = statics.critical_curvature_at(MAT, d, tw)
     assert kappa == pytest.approx(eq.kappa_max, rel=1e-7)
-    # Eq. 3 with the uniform twist density Tw / L predicts nearly the same critical curvature
-    assert kappa == pytest.approx(fracture.critical_curvature(None, tw / L, MAT), rel=2e-2)
+    # Eq. 3 with the rod's uniform twist density gives the critical curvature exactly; with the
+    # steady-state Tw / L (about 0.4 % more twist density here) nearly
+    assert kappa == pytest.approx(fracture.critical_curvature(None, eq.twist_density.mean(), MAT), rel=1e-9)
+    assert kappa == pytest.approx(fracture.critical_curvature(None, tw / L, MAT), rel=1e-2)
     # more twist: fracture earlier (larger D, lower curvature), as in the experiments
     d0, eq0 = statics.fracture_end_distance(MAT, 19e6, 0.0)
     assert d0 < d and eq0.kappa_max > eq.kappa_max
@@ -353,8 +368,8 @@ def test_fine_mesh_twisted_equilibria_converge(n, deg):
     eq = statics.equilibrium(MAT, 0.18, math.radians(deg), n_elements=n)
     assert eq.stable and eq.residual <= eq.tolerance and eq.iterations <= 12
     coarse = statics.equilibrium(MAT, 0.18, math.radians(deg), n_elements=400)
-    assert eq.kappa_max == pytest.approx(coarse.kappa_max, rel=2e-3)
-    assert eq.out_of_plane == pytest.approx(coarse.out_of_plane, rel=2e-2)
+    assert eq.kappa_max == pytest.approx(coarse.kappa_max, rel=1e-3)          # 6e-4 at 300 deg
+    assert eq.out_of_plane == pytest.approx(coarse.out_of_plane, rel=1.5e-2)  # 1.1e-2
 
 
 @pytest.mark.parametrize("n", [50, 2000])
@@ -377,7 +392,7 @@ def test_fine_mesh_loaded_equilibrium_and_fracture():
     d, fr = statics.fracture_end_distance(MAT, twist=tw, n_elements=1000)
     assert fr.peak_stress == pytest.approx(MAT.critical_stress, rel=1e-9)
     d50, _ = statics.fracture_end_distance(MAT, twist=tw)
-    assert d == pytest.approx(d50, rel=2e-3)
+    assert d == pytest.approx(d50, rel=1e-3)  # 7e-4
 
 
 # --- loss of stability on the loading path: the snap ---------------------------------------
@@ -441,7 +456,7 @@ def test_implicit_snap_of_fine_meshes_finds_the_same_state(monkeypatch):
     # would take hours at N = 2000); at N = 50 both land on the same equilibrium
     tw = math.radians(355)
     explicit = statics.loaded_equilibrium(MAT, 0.16, tw, n_elements=50)
-    monkeypatch.setattr(statics, "SNAP_EXPLICIT_ELEMENTS", 0)
+    monkeypatch.setattr(statics.snap, "SNAP_EXPLICIT_ELEMENTS", 0)
     implicit = statics.loaded_equilibrium(MAT, 0.16, tw, n_elements=50)
     assert implicit.snapped and implicit.stable
     assert implicit.kappa_max == pytest.approx(explicit.kappa_max, rel=1e-6)

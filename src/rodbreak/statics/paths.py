@@ -1,0 +1,290 @@
+"""Loading paths: the experiment's history (twist, then bend), continuation with a predictor, the
+fracture end distance where the peak stress reaches sigma_c."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import brentq
+
+from .. import fracture
+from ..material import Material, ParameterError
+from ..rod import Rod
+
+from .equilibrium import (Equilibrium, _rod_from_initial, _solve, end_distance_derivative,
+                          equilibrium)
+from .problem import (DEFAULT_MAX_ITER, DEFAULT_TOL, StaticsError, check_end_distance, check_twist,
+                      check_twist_below_yield)
+from .snap import _snap
+
+
+CONTINUATION_MAX_ITER = 50   # Newton iterations from a path's predictor before its branch counts as lost
+
+
+def loaded_equilibrium(material: Material, end_distance: float, twist: float = 0.0,
+                       n_elements: int | None = None, criterion: str = "paper",
+                       n_steps: int = 16) -> Equilibrium:
+    """The equilibrium an experiment reaches at end distance D [m]: twisted by Tw [rad] nearly
+    straight, then bent in n_steps of continuation (a twisted rod can hold two stable shapes at
+    one D, and the loading history picks one); where the branch is lost on the way, the state the
+    rod snaps to, followed with damped dynamics (loading_path, _snap), and the path continued on
+    the new branch to D (if even that fails, the state solved afresh at D). At zero twist the
+    elastica start is on the branch already."""
+    d = check_end_distance(end_distance, material.length)
+    twist = check_twist(twist)
+    if twist == 0.0 or d >= 0.999 * material.length:
+        return equilibrium(material, d, twist, n_elements=n_elements, criterion=criterion)
+    try:
+        path = loading_path(material, twist, end_distances=n_steps, d_min=d,
+                            n_elements=n_elements, criterion=criterion)
+        return path.equilibria[-1]
+    except StaticsError:
+        return equilibrium(material, d, twist, n_elements=n_elements, criterion=criterion)
+
+
+def critical_curvature_at(material: Material, end_distance: float, twist: float = 0.0,
+                          n_elements: int | None = None) -> float:
+    """kappa_max [1/m] of the loaded equilibrium at end distance D [m] and twist Tw [rad] (maps a measured D at fracture to kappa_c)."""
+    return loaded_equilibrium(material, end_distance, twist, n_elements=n_elements).kappa_max
+
+
+@dataclass
+class LoadingPath:
+    """A quasi-static loading path at fixed twist [rad]: per step (K,) arrays end_distance [m],
+    kappa_max [1/m], peak_stress [Pa], energy [J], end_force [N], end_torque [N m], iterations,
+    and the equilibria. With stop_at_stress [Pa] the last step is the refined fracture point
+    (fracture, its end distance fracture_end_distance [m]); None if the stress was not reached."""
+
+    twist: float
+    criterion: str
+    stop_at_stress: float | None
+    equilibria: list = field(repr=False)
+    fracture: Equilibrium | None = field(default=None, repr=False)
+
+    def _values(self, name: str) -> np.ndarray:
+        """One attribute of every step (K,)."""
+        return np.array([getattr(eq, name) for eq in self.equilibria], dtype=float)
+
+    @property
+    def end_distance(self) -> np.ndarray:
+        """End distances (K,) [m]."""
+        return self._values("end_distance")
+
+    @property
+    def kappa_max(self) -> np.ndarray:
+        """Maximum curvature (K,) [1/m]."""
+        return self._values("kappa_max")
+
+    @property
+    def peak_stress(self) -> np.ndarray:
+        """Peak effective stress (K,) [Pa]."""
+        return self._values("peak_stress")
+
+    @property
+    def energy(self) -> np.ndarray:
+        """Elastic energy (K,) [J]."""
+        return self._values("energy")
+
+    @property
+    def end_force(self) -> np.ndarray:
+        """Compressive end load (K,) [N]."""
+        return self._values("end_force")
+
+    @property
+    def end_torque(self) -> np.ndarray:
+        """Stage twisting moment (K,) [N m]."""
+        return self._values("end_torque")
+
+    @property
+    def positions(self) -> np.ndarray:
+        """Centre lines of all steps (K, M, 3) [m]."""
+        return np.array([eq.positions for eq in self.equilibria])
+
+    @property
+    def iterations(self) -> np.ndarray:
+        """Newton iterations per step (K,)."""
+        return self._values("iterations").astype(int)
+
+    @property
+    def fracture_end_distance(self) -> float | None:
+        """End distance [m] where the peak stress equals stop_at_stress, or None."""
+        return None if self.fracture is None else self.fracture.end_distance
+
+
+def default_end_distances(length: float, n_steps: int, d_min: float) -> np.ndarray:
+    """n_steps end distances (K,) [m] from 0.999 L down to d_min, evenly spaced in sqrt(1 - D/L) (about evenly in curvature)."""
+    top, bottom = math.sqrt(1e-3), math.sqrt(1.0 - d_min / length)
+    if bottom <= top:
+        raise ParameterError(f"d_min must be in (0, {0.999 * length:g} m), got {d_min!r}")
+    root_gap = np.linspace(top, bottom, n_steps)
+    return length * (1.0 - root_gap ** 2)
+
+
+def loading_path(material: Material, twist: float = 0.0, end_distances=None,
+                 d_min: float | None = None, n_elements: int | None = None,
+                 stop_at_stress: float | None = None, criterion: str = "paper",
+                 tol: float = DEFAULT_TOL, max_iter: int = DEFAULT_MAX_ITER) -> LoadingPath:
+    """Continuation in D from near-straight (0.999 L) down to d_min (default 0.2 L) at twist Tw [rad].
+
+    end_distances: decreasing array [m], or a number of steps (default 32, spaced evenly in
+    sqrt(1 - D/L)). Each step starts from a predictor (_predictor: linear in s = sqrt(1 - D/L)
+    through the last two steps of the branch, or along the branch tangent), scaled in x to the
+    new D, and Newton follows the branch in a few iterations (2 to 5 for spaghetti at 50 to 2000
+    elements; more than CONTINUATION_MAX_ITER counts as lost). Where the branch is lost (Newton
+    fails, or ends on an equilibrium whose Hessian is not positive definite, as a twisted rod
+    loses stability), the rod snaps as in a slow experiment: damped dynamics from there to the
+    next stable state, polished by Newton (_snap); that step has snapped=True and the path goes
+    on along the new branch. With stop_at_stress [Pa] the path stops where the peak stress first
+    reaches it, and D is refined by brentq to the point of equality, which becomes the last step
+    (where the stress is first reached in a snap, the snapped state is the last step instead).
+    """
+    length = material.length
+    twist = check_twist(twist)
+    fracture.criterion_code(criterion)
+    if stop_at_stress is not None:
+        stop_at_stress = float(stop_at_stress)
+        if not (math.isfinite(stop_at_stress) and stop_at_stress > 0.0):
+            raise ParameterError(f"stop_at_stress must be > 0 Pa, got {stop_at_stress!r}")
+        check_twist_below_yield(material, twist, stop_at_stress, criterion)
+    d_min = 0.2 * length if d_min is None else float(d_min)
+    if not (math.isfinite(d_min) and 0.0 < d_min < 0.999 * length):
+        raise ParameterError(f"d_min must be in (0, 0.999 L = {0.999 * length:g} m), got {d_min!r}")
+    if end_distances is None or np.ndim(end_distances) == 0:
+        n_steps = 32 if end_distances is None else end_distances
+        if int(n_steps) != n_steps or n_steps < 1:
+            raise ParameterError(f"end_distances as a number of steps must be an integer >= 1, got {n_steps!r}")
+        distances = default_end_distances(length, int(n_steps), d_min)
+    else:
+        distances = np.asarray(end_distances, dtype=float).ravel()
+        for d in distances:
+            check_end_distance(d, length)
+        if distances.size == 0 or np.any(np.diff(distances) >= 0.0):
+            raise ParameterError("end_distances must be a non-empty, strictly decreasing sequence in (0, L)")
+    solve = dict(tol=tol, max_iter=max_iter, criterion=criterion)
+    steps: list[Equilibrium] = []
+    previous = None
+    for d in distances:
+        if previous is None:
+            eq = equilibrium(material, d, twist, n_elements=n_elements, **solve)
+        else:
+            eq = _next_step(material, twist, steps, d, solve)
+        if stop_at_stress is not None and eq.peak_stress >= stop_at_stress:
+            if previous is None:
+                raise ParameterError(
+                    f"sigma_c must be > {eq.peak_stress:.4g} Pa, the peak stress of the barely bent rod "
+                    f"(D = {eq.end_distance:.6g} m, twist {twist:.4g} rad), or the rod breaks before it is "
+                    f"bent; got {stop_at_stress:.4g} Pa")
+            if eq.snapped:
+                # sigma reached in the snap: the rod breaks as it loses stability (between the
+                # last two steps); no root to refine across the jump, the snapped state stands
+                found = eq
+            else:
+                found = _refine_fracture(material, twist, stop_at_stress, eq, previous,
+                                         n_elements, solve)
+            steps.append(found)
+            return LoadingPath(twist, criterion, stop_at_stress, steps, found)
+        steps.append(eq)
+        previous = eq
+    return LoadingPath(twist, criterion, stop_at_stress, steps, None)
+
+
+def _gap(end_distance: float, length: float) -> float:
+    """s = sqrt(1 - D / L), the path parameter: the buckling amplitude grows about linearly in it."""
+    return math.sqrt(max(0.0, 1.0 - end_distance / length))
+
+
+def _predictor(steps: list, end_distance: float) -> Rod:
+    """Continuation predictor at end_distance [m] from the path so far (positions and twist angles):
+    linear in s = sqrt(1 - D / L) through the last two steps on the current branch, or along the
+    tangent (end_distance_derivative) from the last step alone (first step, or just after a snap)."""
+    last = steps[-1]
+    length = last.rod.material.length
+    s_last, s_new = _gap(last.end_distance, length), _gap(end_distance, length)
+    rod = last.rod.copy()
+    if len(steps) >= 2 and not last.snapped:
+        older = steps[-2]
+        s_old = _gap(older.end_distance, length)
+        if s_last != s_old:
+            f = (s_new - s_last) / (s_last - s_old)
+            rod.positions += f * (last.rod.positions - older.rod.positions)
+            rod.twist += f * (last.rod.twist - older.rod.twist)
+            return rod
+    try:
+        dx, dtheta = end_distance_derivative(last)
+    except StaticsError:
+        return rod
+    # dD/ds = -2 L s: a step linear in s, not in D (near straight the amplitude goes as sqrt(L - D))
+    delta = -2.0 * length * s_last * (s_new - s_last) if s_last > 0.0 else end_distance - last.end_distance
+    rod.positions += delta * dx
+    rod.twist += delta * dtheta
+    return rod
+
+
+def _next_step(material: Material, twist: float, steps: list, end_distance: float,
+               solve: dict) -> Equilibrium:
+    """The path's equilibrium at end_distance [m] after its last step: Newton from the continuation
+    predictor (at most CONTINUATION_MAX_ITER iterations, no restarts); where that fails or ends on
+    an unstable equilibrium, the branch is lost and the rod snaps (_snap)."""
+    start = _rod_from_initial(material, end_distance, twist, _predictor(steps, end_distance))
+    max_iter = min(int(solve["max_iter"]), CONTINUATION_MAX_ITER)
+    try:
+        eq = _solve(start, end_distance, twist, solve["tol"], max_iter, solve["criterion"], escapes=0)
+    except StaticsError:
+        return _snap(material, twist, end_distance, start, solve)   # start: where Newton got to
+    if eq.stable:
+        return eq
+    return _snap(material, twist, end_distance, eq.rod, solve)
+
+
+def _refine_fracture(material: Material, twist: float, sigma: float, below: Equilibrium,
+                     above: Equilibrium | None, n_elements: int | None, solve: dict) -> Equilibrium:
+    """Equilibrium at the D between above (stress < sigma) and below (>= sigma) where the peak stress equals sigma [Pa]."""
+    if above is None:
+        top = material.length * (1.0 - 1e-5)
+        above = equilibrium(material, top, twist, n_elements=n_elements, **solve)
+        if above.peak_stress >= sigma:
+            raise ParameterError(
+                f"stop_at_stress must exceed the peak stress {above.peak_stress:.6g} Pa of the nearly "
+                f"straight twisted rod (twist {twist!r} rad is too close to yield); got {sigma!r}")
+    known = [above, below]
+
+    def excess(d: float) -> float:
+        """Peak stress minus sigma [Pa] at end distance d [m]."""
+        start = min(known, key=lambda eq: abs(eq.end_distance - d))
+        eq = equilibrium(material, d, twist, initial=start, **solve)
+        known.append(eq)
+        return eq.peak_stress - sigma
+
+    if below.peak_stress == sigma:
+        return below
+    root = brentq(excess, below.end_distance, above.end_distance,
+                  xtol=1e-12 * material.length, rtol=4 * np.finfo(float).eps, maxiter=100)
+    for eq in known:
+        if eq.end_distance == root:
+            return eq
+    start = min(known, key=lambda eq: abs(eq.end_distance - root))
+    return equilibrium(material, root, twist, initial=start, **solve)
+
+
+def fracture_end_distance(material: Material, sigma_c: float | None = None, twist: float = 0.0,
+                          criterion: str = "paper", n_elements: int | None = None,
+                          d_min: float | None = None) -> tuple[float, Equilibrium]:
+    """(D [m], Equilibrium) where the peak stress first reaches sigma_c [Pa] (default material.critical_stress)
+    on loading at twist Tw [rad]; d_min [m] (default 0.05 L) is the smallest D searched."""
+    twist = check_twist(twist)
+    if sigma_c is None:
+        if material.critical_stress is None:
+            raise ParameterError("sigma_c must be given (> 0 Pa): the material has no critical_stress")
+        sigma_c = material.critical_stress
+    check_twist_below_yield(material, twist, sigma_c, criterion)
+    d_min = 0.05 * material.length if d_min is None else d_min
+    path = loading_path(material, twist, end_distances=48, d_min=d_min, n_elements=n_elements,
+                        stop_at_stress=sigma_c, criterion=criterion)
+    if path.fracture is None:
+        reached = path.equilibria[-1].peak_stress
+        raise ParameterError(f"sigma_c must be <= {reached:.6g} Pa, the peak stress at end_distance "
+                             f"= {path.equilibria[-1].end_distance:g} m (d_min); got {sigma_c!r}")
+    return path.fracture.end_distance, path.fracture
+
