@@ -135,14 +135,14 @@ def converge_cascade(material, twist: float = 0.0, *, end_distance: float | None
     [Pa]) at a ladder of meshes (default: the auto mesh / 4, / 2, x 1, x 2), dt chosen at each."""
     import warnings
 
-    from .cascade import _lambda, predict, replay
+    from .cascade import min_fragment_length_of, predict, replay
     from .fracture import fracture_model as make_model
     from .resolution import ResolutionWarning, auto_elements
 
     if end_distance is not None and critical_stress is not None:
         raise ParameterError("give end_distance (replay) or critical_stress (predict), not both")
     model = make_model(fracture_model)
-    lam = _lambda(material, min_fragment_length)
+    lam = min_fragment_length_of(material, min_fragment_length)
     if levels is None:
         base = auto_elements(material, lam, model)
         levels = sorted({max(10, 2 * round(base / 8)), max(10, 2 * round(base / 4)), base, 2 * base})

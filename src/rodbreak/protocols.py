@@ -7,7 +7,7 @@ flat dict of settings into a flat dict of results, the unit of work of a sweep.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -51,8 +51,7 @@ class TwistThenBend:
             result = replay(self.material, self.end_distance, self.twist, **common)
         else:
             result = predict(self.material, self.twist, critical_stress=self.critical_stress, **common)
-        result.settings.update(protocol="twist")
-        return result
+        return replace(result, settings=replace(result.settings, protocol="twist"))
 
 
 @dataclass(frozen=True)
@@ -111,12 +110,12 @@ class Quench:
                              duration=duration, dt=res.dt, fracture_model=self.fracture_model,
                              **options)
         first = result.events[0].time if result.events else float("nan")
-        result.settings.update(protocol="quench", speed=speed, twist=self.twist,
-                               end_distance=d_switch - speed * first if result.events else None,
-                               quasi_static_end_distance=d_fracture, switch_end_distance=d_switch,
-                               kinetic_to_elastic=float(kinetic_to_bending_ratio(mat, speed, eq.kappa_max)),
-                               **shape, **res.summary())
-        return result
+        return replace(result, settings=replace(
+            result.settings, mode="quench", protocol="quench", speed=speed, twist=self.twist,
+            end_distance=d_switch - speed * first if result.events else None,
+            quasi_static_end_distance=d_fracture, switch_end_distance=d_switch,
+            kinetic_to_elastic=float(kinetic_to_bending_ratio(mat, speed, eq.kappa_max)),
+            **shape, converged_n_elements=res.auto_n_elements))
 
 
 @dataclass
@@ -179,46 +178,136 @@ class Release:
 
 # --- sweeps -------------------------------------------------------------------------------
 
-MATERIAL_KEYS = ("length", "radius", "density", "youngs_modulus", "poisson_ratio",
-                 "twist_damping", "critical_stress", "min_fragment_length")
-CASCADE_KEYS = ("duration", "dt", "strength_disorder", "shape_disorder", "freeze_fragments")
-MODEL_KEYS = ("fracture_model", "crack_speed", "incubation_time")
+#: the settings a sweep point may carry, by group, with the kind of each (units.DIMENSIONS or
+#: units.PLAIN_KINDS): the material's constants, run_cascade's options, the fracture model's,
+#: and the experiment's own
+MATERIAL_KINDS = {"length": "length", "radius": "length", "density": "density",
+                  "youngs_modulus": "stress", "poisson_ratio": "dimensionless", "twist_damping": "rate",
+                  "critical_stress": "stress", "min_fragment_length": "length"}
+CASCADE_KINDS = {"duration": "time", "dt": "time", "strength_disorder": "dimensionless",
+                 "shape_disorder": "length", "freeze_fragments": "bool"}
+MODEL_KINDS = {"fracture_model": "str", "crack_speed": "speed", "incubation_time": "time"}
+EXPERIMENT_KINDS = {"seed": "int", "n_elements": "elements", "criterion": "str", "twist": "angle",
+                    "end_distance": "length", "sigma_c": "stress", "speed": "speed", "lambda0": "length",
+                    "v0": "speed", "lead_periods": "dimensionless"}
+POINT_KINDS = {"protocol": "str", "material": "str", **MATERIAL_KINDS, **CASCADE_KINDS, **MODEL_KINDS,
+               **EXPERIMENT_KINDS}
+MATERIAL_KEYS = tuple(MATERIAL_KINDS)
+CASCADE_KEYS = tuple(CASCADE_KINDS)
+MODEL_KEYS = tuple(MODEL_KINDS)
+QUENCH_KEYS = ("lambda0", "v0", "lead_periods")
+PROTOCOLS = ("twist", "quench")
+
+
+@dataclass(frozen=True)
+class PointSpec:
+    """A sweep point's settings, parsed and checked: the protocol's class, its material and the
+    other keyword arguments of that class."""
+
+    protocol: type
+    material: Material
+    settings: dict
+
+    def experiment(self) -> TwistThenBend | Quench:
+        """The protocol object of the point, ready to run()."""
+        return self.protocol(self.material, **self.settings)
+
+
+def point_spec(params: dict) -> PointSpec:
+    """Flat settings (SI; the keys of POINT_KINDS, labels 'index' and 'sample' ignored) as a
+    checked PointSpec, without statics or dynamics (well under a millisecond): ParameterError
+    naming the first bad, missing or unknown setting (TypeError or ValueError for a value of the
+    wrong type). What only the run can tell (e.g. a rod that buckles away) still fails there."""
+    from .cascade import check_run_size
+    from .fracture import criterion_code
+    from .statics import check_twist, check_twist_below_yield
+
+    params = {k: v for k, v in params.items() if k not in ("index", "sample")}
+    protocol = params.pop("protocol", "twist")
+    if protocol not in PROTOCOLS:
+        raise ParameterError(f"protocol must be one of {', '.join(map(repr, PROTOCOLS))}, got {protocol!r}")
+    material = preset(params.pop("material", "spaghetti"), **{k: params.pop(k) for k in MATERIAL_KEYS if k in params})
+    cascade = _cascade_options(params)
+    model = fracture_model(params.pop("fracture_model", None),
+                           **{k: float(params.pop(k)) for k in MODEL_KEYS[1:] if k in params})
+    n_elements = parse_elements(params.pop("n_elements", "auto"))
+    criterion = params.pop("criterion", "paper")
+    criterion_code(criterion)
+    twist = check_twist(params.pop("twist", 0.0))
+    if protocol == "twist":
+        cls = TwistThenBend
+        settings, lam, sigma = _twist_settings(params, material)
+    else:
+        cls = Quench
+        settings, lam, sigma = _quench_settings(params, material)
+    if sigma is not None:
+        check_twist_below_yield(material, twist, sigma, criterion)
+    check_run_size(resolve(material, lam, n_elements, cascade.get("dt"), model, warn=False), cascade)
+    if params:
+        raise ParameterError(f"unknown settings {sorted(params)}; valid: {', '.join(POINT_KINDS)}")
+    return PointSpec(cls, material, {**settings, "twist": twist, "n_elements": n_elements,
+                                     "criterion": criterion, "fracture_model": model, "cascade": cascade})
+
+
+def _cascade_options(params: dict) -> dict:
+    """run_cascade's options among params (CASCADE_KEYS and seed, taken out of params), checked."""
+    from .cascade import check_seed
+
+    options = {k: params.pop(k) for k in CASCADE_KEYS if k in params}
+    require_positive("duration", options.get("duration", 2e-3), "s")
+    for name in ("strength_disorder", "shape_disorder"):
+        require_nonnegative(name, options.get(name, 0.0))
+    if not isinstance(options.get("freeze_fragments", True), (bool, np.bool_)):
+        raise ParameterError(f"freeze_fragments must be true or false, got {options['freeze_fragments']!r}")
+    seed = params.pop("seed", None)
+    if seed is not None:
+        options["seed"] = check_seed(int(seed))
+    return options
+
+
+def _twist_settings(params: dict, material: Material) -> tuple[dict, float, float | None]:
+    """(TwistThenBend's end_distance and critical_stress, lambda [m], sigma_c [Pa] or None) from
+    params (taken out of it): replay an end_distance or predict with sigma_c, not both."""
+    from .statics import check_end_distance
+
+    end_distance, sigma_c = params.pop("end_distance", None), params.pop("sigma_c", None)
+    if end_distance is not None and sigma_c is not None:
+        raise ParameterError("give end_distance (replay) or sigma_c (predict), not both")
+    if end_distance is not None:
+        check_end_distance(end_distance, material.length)
+        sigma = material.critical_stress
+    else:
+        sigma = critical_stress_value(sigma_c, material)
+    if material.min_fragment_length is None:
+        raise ParameterError("min_fragment_length must be given (>= 0 m): the material has none")
+    return ({"end_distance": end_distance, "critical_stress": sigma_c}, material.min_fragment_length, sigma)
+
+
+def _quench_settings(params: dict, material: Material) -> tuple[dict, float, float]:
+    """(Quench's speed, critical_stress and QUENCH_KEYS given, lambda(v) [m], sigma_c [Pa]) from
+    params (taken out of it): a speed is required, and lambda(v) must be below the rod length."""
+    from dataclasses import fields
+
+    if params.get("speed") is None:
+        raise ParameterError("protocol 'quench' needs a speed (e.g. speed = '3 mm/s' in [grid] or [fixed])")
+    speed = require_positive("speed", params.pop("speed"), "m/s")
+    given = {k: float(params.pop(k)) for k in QUENCH_KEYS if k in params}
+    value = {**{f.name: f.default for f in fields(Quench) if f.name in QUENCH_KEYS}, **given}
+    require_nonnegative("lead_periods", value["lead_periods"])
+    lam = float(quench_fragment_length(speed, value["lambda0"], value["v0"]))
+    if lam >= material.length:
+        raise ParameterError(f"speed {speed:g} m/s gives a minimum fragment length lambda(v) = {lam:g} m, "
+                             f"not below the rod length {material.length:g} m: use a higher speed")
+    sigma_c = params.pop("sigma_c", None)
+    sigma = critical_stress_value(sigma_c, material)
+    return {"speed": speed, "critical_stress": sigma_c, **given}, lam, sigma
 
 
 def run_point(params: dict) -> dict:
-    """One experiment from flat settings (SI): protocol 'twist' (twist, end_distance or
-    critical_stress) or 'quench' (speed, twist, ...), material preset name plus any of
+    """One experiment from flat settings (SI, see point_spec): protocol 'twist' (twist,
+    end_distance or sigma_c) or 'quench' (speed, twist, ...), material preset name plus any of
     MATERIAL_KEYS, cascade options, seed. Returns flat results (JSON-able)."""
-    params = dict(params)
-    protocol = params.pop("protocol", "twist")
-    mat_changes = {k: params.pop(k) for k in MATERIAL_KEYS if k in params}
-    material = preset(params.pop("material", "spaghetti"), **mat_changes)
-    options = {k: params.pop(k) for k in CASCADE_KEYS if k in params}
-    seed = params.pop("seed", None)
-    if seed is not None:
-        options["seed"] = int(seed)
-    model = fracture_model(params.pop("fracture_model", None),
-                           **{k: float(params.pop(k)) for k in MODEL_KEYS[1:] if k in params})
-    common = dict(n_elements=parse_elements(params.pop("n_elements", "auto")),
-                  criterion=params.pop("criterion", "paper"), fracture_model=model, cascade=options)
-    params.pop("index", None)
-    if protocol == "twist":
-        experiment = TwistThenBend(material, twist=float(params.pop("twist", 0.0)),
-                                   end_distance=params.pop("end_distance", None),
-                                   critical_stress=params.pop("sigma_c", None), **common)
-    elif protocol == "quench":
-        experiment = Quench(material, speed=float(params.pop("speed")),
-                            twist=float(params.pop("twist", 0.0)),
-                            critical_stress=params.pop("sigma_c", None),
-                            **{k: float(params.pop(k)) for k in ("lambda0", "v0", "lead_periods")
-                               if k in params}, **common)
-    else:
-        raise ParameterError(f"protocol must be 'twist' or 'quench', got {protocol!r}")
-    if params:
-        raise ParameterError(f"unknown settings {sorted(params)}; valid: protocol, material, "
-                             f"{', '.join(MATERIAL_KEYS + CASCADE_KEYS + MODEL_KEYS)}, seed, n_elements, "
-                             "criterion, twist, end_distance, sigma_c, speed, lambda0, v0, lead_periods")
-    result = experiment.run()
+    result = point_spec(params).experiment().run()
     lengths = result.fragment_lengths
     return {"n_fragments": result.n_fragments,
             "smallest_fragment_m": float(lengths.min()),
@@ -234,81 +323,16 @@ def run_point(params: dict) -> dict:
             "fracture_model": result.settings.get("fracture_model")}
 
 
-PROTOCOLS = ("twist", "quench")
-
-
 def validate_point(params: dict) -> None:
-    """Check one point's settings as run_point reads them, without running it (no statics or
-    dynamics, well under a millisecond): ParameterError naming the first bad or missing setting.
-    What only the run can tell (e.g. a rod that buckles away before it breaks) still fails there."""
+    """Check one point's settings as run_point reads them (point_spec), without running it:
+    ParameterError naming the first bad or missing setting."""
     try:
-        _validate_point(dict(params))
+        point_spec(params)
     except ParameterError:
         raise
     except (TypeError, ValueError) as exc:
         raise ParameterError(f"bad setting: {exc}") from None
 
 
-def _validate_point(params: dict) -> None:
-    """validate_point's checks, in run_point's order; params is consumed."""
-    from dataclasses import fields
-
-    from .cascade import check_run_size, check_seed
-    from .fracture import criterion_code
-    from .statics import check_end_distance, check_twist, check_twist_below_yield
-
-    for label in ("index", "sample"):
-        params.pop(label, None)
-    protocol = params.pop("protocol", "twist")
-    if protocol not in PROTOCOLS:
-        raise ParameterError(f"protocol must be one of {', '.join(map(repr, PROTOCOLS))}, got {protocol!r}")
-    material = preset(params.pop("material", "spaghetti"), **{k: params.pop(k) for k in MATERIAL_KEYS if k in params})
-    options = {k: params.pop(k) for k in CASCADE_KEYS if k in params}
-    require_positive("duration", options.get("duration", 2e-3), "s")
-    for name in ("strength_disorder", "shape_disorder"):
-        require_nonnegative(name, options.get(name, 0.0))
-    if not isinstance(options.get("freeze_fragments", True), (bool, np.bool_)):
-        raise ParameterError(f"freeze_fragments must be true or false, got {options['freeze_fragments']!r}")
-    seed = params.pop("seed", None)
-    check_seed(None if seed is None else int(seed))
-    model = fracture_model(params.pop("fracture_model", None),
-                           **{k: float(params.pop(k)) for k in MODEL_KEYS[1:] if k in params})
-    n_elements = parse_elements(params.pop("n_elements", "auto"))
-    criterion = params.pop("criterion", "paper")
-    criterion_code(criterion)
-    twist = check_twist(params.pop("twist", 0.0))
-    if protocol == "twist":
-        end_distance, sigma_c = params.pop("end_distance", None), params.pop("sigma_c", None)
-        if end_distance is not None and sigma_c is not None:
-            raise ParameterError("give end_distance (replay) or sigma_c (predict), not both")
-        if end_distance is not None:
-            check_end_distance(end_distance, material.length)
-            sigma = material.critical_stress
-        else:
-            sigma = critical_stress_value(sigma_c, material)
-        if material.min_fragment_length is None:
-            raise ParameterError("min_fragment_length must be given (>= 0 m): the material has none")
-        lam = material.min_fragment_length
-    else:
-        if params.get("speed") is None:
-            raise ParameterError("protocol 'quench' needs a speed (e.g. speed = '3 mm/s' in [grid] or [fixed])")
-        speed = require_positive("speed", params.pop("speed"), "m/s")
-        defaults = {f.name: f.default for f in fields(Quench)}
-        extra = {k: float(params.pop(k)) for k in ("lambda0", "v0", "lead_periods") if k in params}
-        require_nonnegative("lead_periods", extra.get("lead_periods", defaults["lead_periods"]))
-        lam = float(quench_fragment_length(speed, extra.get("lambda0", defaults["lambda0"]),
-                                           extra.get("v0", defaults["v0"])))
-        if lam >= material.length:
-            raise ParameterError(f"speed {speed:g} m/s gives a minimum fragment length lambda(v) = {lam:g} m, "
-                                 f"not below the rod length {material.length:g} m: use a higher speed")
-        sigma = critical_stress_value(params.pop("sigma_c", None), material)
-    if sigma is not None:
-        check_twist_below_yield(material, twist, sigma, criterion)
-    check_run_size(resolve(material, lam, n_elements, options.get("dt"), model, warn=False), options)
-    if params:
-        raise ParameterError(f"unknown settings {sorted(params)}; valid: protocol, material, "
-                             f"{', '.join(MATERIAL_KEYS + CASCADE_KEYS + MODEL_KEYS)}, seed, n_elements, "
-                             "criterion, twist, end_distance, sigma_c, speed, lambda0, v0, lead_periods")
-
-
-__all__ = ["TwistThenBend", "Quench", "Release", "ReleaseResult", "run_point", "validate_point", "PROTOCOLS"]
+__all__ = ["TwistThenBend", "Quench", "Release", "ReleaseResult", "run_point", "validate_point",
+           "point_spec", "PointSpec", "POINT_KINDS", "PROTOCOLS"]

@@ -1,118 +1,31 @@
-"""The dynamic fracture cascade: damped Kirchhoff dynamics with the fracture rule (paper, Model).
-
-A rod on the point of fracture breaks where its stress reaches sigma_c; bending and twist waves
-run from the new free ends and further fractures follow wherever the stress reaches sigma_c,
-never leaving a piece shorter than the minimum fragment length lambda. The compiled loop
-(kernels.integrate) runs until a joint breaks; this module splits the rod there,
-freezes fragments that have come loose (the paper's choice, optional) and goes on.
-"""
+"""The cascade itself: the compiled loop called stretch by stretch, a crack started, opened and
+cut, loose pieces frozen, the histories of the stretches merged in the final vertex layout, and
+C from a companion run."""
 
 from __future__ import annotations
 
 import copy
-import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
-from . import kernels, theory
-from .boundary import Assembled, assemble
-from .dynamics import (SimulationError, blow_up_message, check_history_memory,
-                       check_time_step, chunk_steps, impose_boundary_velocities)
-from .fracture import (FractureModel, criterion_code, criterion_name, fracture_candidates,
-                       stress_profile)
-from .fracture import fracture_model as make_fracture_model
-from .history import History, concatenate
-from .material import ParameterError, require_nonnegative, require_positive
-from .resolution import auto_time_step, resolve
-from .rod import Rod
+from .. import kernels, theory
+from ..boundary import Assembled, assemble
+from ..dynamics import (SimulationError, blow_up_message, check_history_memory, check_time_step,
+                        chunk_steps, impose_boundary_velocities)
+from ..fracture import (FractureModel, criterion_code, criterion_name, fracture_candidates,
+                        stress_profile)
+from ..fracture import fracture_model as make_fracture_model
+from ..history import History, concatenate
+from ..material import ParameterError, require_nonnegative, require_positive
+from ..resolution import auto_time_step
+from ..rod import Rod
+
+from .result import CascadeResult, CascadeSettings, FractureEvent
 
 
 #: memory the companion run behind C may use for its history [bytes]
 C_HISTORY_BYTES = 256 * 2 ** 20
-
-#: sine modes of the shape disorder (shortest wavelength 2 L / SHAPE_MODES, on every mesh)
-SHAPE_MODES = 8
-
-#: second seed word of the shape disorder's random stream (the strengths use the seed alone)
-SHAPE_STREAM = 1
-
-#: settings every cascade summary reports: its resolution and fracture model
-RESOLUTION_KEYS = ("n_elements", "dt_s", "edges_per_lambda", "fracture_model", "crack_speed_m_s",
-                   "opening_time_s", "incubation_time_s")
-
-
-@dataclass(frozen=True)
-class FractureEvent:
-    """One fracture: time [s] it started, arc-length position [m], the stress the criterion
-    compared (averaged over the incubation time in the dynamic model) and the critical stress
-    there [Pa], the piece that broke (index along the rod at that time) and the elastic energy
-    the crack released [J] (paper model: the bending and twist energy of the broken joint;
-    dynamic model: the work released while the crack opened; never negative), and the link the
-    crack became in the final vertex layout (the gap link; -1 while it is not cut)."""
-
-    time: float
-    position: float
-    stress: float
-    critical_stress: float
-    piece: int
-    released_energy: float
-    link: int = -1
-
-    def as_dict(self) -> dict:
-        """JSON-ready fields with units in the names."""
-        return {"time_s": self.time, "position_m": self.position, "stress_pa": self.stress,
-                "critical_stress_pa": self.critical_stress, "piece": self.piece,
-                "released_energy_j": self.released_energy, "link": self.link}
-
-
-@dataclass
-class CascadeResult(History):
-    """A cascade: its History in the final vertex layout (history.History), the effective
-    stress history (S, M) [Pa], fracture events, fragments, arc_length (M,) [m] of the final
-    vertices. kappa_c [1/m] and sigma_c [Pa] are the curvature and critical stress of the first
-    fracture; C = max curvature after it / kappa_c (paper, text before Eq. 7) and C_peak come
-    from a companion run without further cracks (binary_fracture_ratio), made where run_cascade
-    was asked to measure them (None otherwise, and without a fracture).
-    """
-
-    events: list[FractureEvent]
-    fragment_lengths: np.ndarray
-    stress: np.ndarray
-    arc_length: np.ndarray
-    kappa_c: float
-    sigma_c: float
-    min_fragment_length: float
-    initial: Rod
-    final: Rod
-    frozen_kinetic_energy: float = 0.0
-    criterion: str = "paper"
-    settings: dict = field(default_factory=dict)
-    C: float | None = None
-    C_peak: float | None = None
-
-    @property
-    def n_fragments(self) -> int:
-        """Number of pieces at the end."""
-        return int(self.fragment_lengths.size)
-
-    @property
-    def released_energy(self) -> float:
-        """Elastic energy released by all cracks [J]."""
-        return float(sum(e.released_energy for e in self.events))
-
-    def summary(self) -> dict:
-        """JSON-ready summary: n_fragments, fragment_lengths_m, events, kappa_c_per_m, sigma_c_pa, C."""
-        return {"n_fragments": self.n_fragments,
-                "fragment_lengths_m": [float(x) for x in self.fragment_lengths],
-                "events": [e.as_dict() for e in self.events],
-                "kappa_c_per_m": self.kappa_c, "sigma_c_pa": self.sigma_c,
-                "C": self.C, "C_peak": self.C_peak, "min_fragment_length_m": self.min_fragment_length,
-                "end_distance_m": self.settings.get("end_distance"),
-                "twist_rad": self.settings.get("twist"), "criterion": self.criterion,
-                "shape_disorder_m": self.settings.get("shape_disorder"),
-                "shape_relaxation_m": self.settings.get("shape_relaxation"),
-                **{k: self.settings.get(k) for k in RESOLUTION_KEYS}}
 
 
 @dataclass
@@ -132,49 +45,9 @@ def strength_profile(n_vertices: int, sigma_c: float, disorder: float,
     return sigma_c * np.maximum(1.0 + disorder * rng.standard_normal(n_vertices), 0.1)
 
 
-def shape_imperfection(rod: Rod, amplitude: float, rng: np.random.Generator,
-                       n_modes: int = SHAPE_MODES) -> np.ndarray:
-    """A smooth random displacement (M, 3) [m] normal to the centre line, the same field on every
-    mesh for one seed: sum over k = 1..n_modes of sin(k pi s / L) (a_k n_1 + b_k n_2), with
-    a_k, b_k normal of variance amplitude^2 / n_modes (RMS displacement = amplitude); n_2 is the
-    lab z axis made normal to the vertex tangent, n_1 = t x n_2."""
-    s = rod.arc_length / rod.material.length
-    coefficients = rng.standard_normal((2, n_modes)) * (amplitude / math.sqrt(n_modes))
-    shapes = np.sin(np.pi * np.outer(s, np.arange(1, n_modes + 1)))   # (M, n_modes)
-    edges = rod.positions[1:] - rod.positions[:-1]
-    edges /= np.linalg.norm(edges, axis=1)[:, None]
-    tangent = np.zeros_like(rod.positions)   # at a vertex: the bisector of its edges' tangents
-    tangent[:-1] += edges
-    tangent[1:] += edges
-    tangent /= np.linalg.norm(tangent, axis=1)[:, None]
-    normal_2 = np.array([0.0, 0.0, 1.0]) - tangent[:, 2:3] * tangent
-    weak = np.linalg.norm(normal_2, axis=1) < 0.1            # tangent nearly along z
-    normal_2[weak] = np.array([1.0, 0.0, 0.0]) - tangent[weak, 0:1] * tangent[weak]
-    normal_2 /= np.linalg.norm(normal_2, axis=1)[:, None]
-    normal_1 = np.cross(tangent, normal_2)
-    return (shapes @ coefficients[0])[:, None] * normal_1 + (shapes @ coefficients[1])[:, None] * normal_2
-
-
-def imperfect_equilibrium(eq, amplitude: float, seed: int | None):
-    """Shape disorder: eq's shape moved by shape_imperfection(amplitude [m]) and relaxed to
-    equilibrium at the same end distance and twist before the fracture test (statics.relaxed);
-    returns (the relaxed Equilibrium, settings: shape_disorder [m], shape_relaxation = the largest
-    distance [m] of the relaxed centre line from eq's). A naturally straight rod keeps no memory
-    of a shape change, so shape_relaxation is ~0 unless the disorder selected another branch."""
-    from .statics import relaxed
-
-    amplitude = require_nonnegative("shape_disorder", amplitude, "m")
-    if amplitude == 0.0:
-        return eq, {"shape_disorder": 0.0, "shape_relaxation": 0.0}
-    rng = np.random.default_rng(None if seed is None else [check_seed(seed), SHAPE_STREAM])
-    moved = relaxed(eq, shape_imperfection(eq.rod, amplitude, rng))
-    distance = float(np.max(np.linalg.norm(moved.positions - eq.positions, axis=1)))
-    return moved, {"shape_disorder": amplitude, "shape_relaxation": distance}
-
-
 def joint_stresses(rod: Rod, boundary, material, criterion: str) -> np.ndarray:
     """Effective stress at every vertex of a rod as it is (M,) [Pa]."""
-    from .dynamics import twist_density
+    from ..dynamics import twist_density
 
     return stress_profile(rod.curvature(), twist_density(rod, boundary), material, criterion)
 
@@ -493,11 +366,10 @@ def run_cascade(rod: Rod, boundary, sigma_c, min_fragment_length: float, *,
         arc_length=state.arc_length, kappa_c=run.kappa_c, sigma_c=nominal,
         min_fragment_length=lam, initial=initial, final=state,
         frozen_kinetic_energy=run.frozen_kinetic, criterion=criterion,
-        settings={"dt": dt, "duration": duration, "freeze_fragments": freeze_fragments,
-                  "strength_disorder": strength_disorder, "shape_disorder": 0.0,
-                  "shape_relaxation": 0.0,
-                  "seed": seed, "n_elements": int(rod.n_elements), "dt_s": dt,
-                  "edges_per_lambda": lam * rod.n_elements / mat.length, **model.summary(mat)})
+        settings=CascadeSettings(
+            dt=dt, duration=duration, freeze_fragments=freeze_fragments,
+            strength_disorder=strength_disorder, seed=seed, n_elements=int(rod.n_elements),
+            edges_per_lambda=lam * rod.n_elements / mat.length, **model.summary(mat)))
 
 
 def binary_fracture_ratio(run: _CascadeRun) -> tuple[float, float]:
@@ -545,67 +417,3 @@ def check_seed(seed) -> int | None:
         raise ParameterError(f"seed must be an integer in [0, 2^63), got {seed!r}")
     return int(seed)
 
-
-def check_run_size(res, options: dict) -> None:
-    """Refuse, before any statics, a cascade whose history would not fit (see check_history_memory)."""
-    duration = require_positive("duration", options.get("duration", 2e-3), "s")
-    interval = options.get("sample_interval", 1e-5)
-    every = 1 if interval is None else max(1, int(round(require_positive("sample_interval", interval, "s") / res.dt)))
-    check_history_memory(res.n_elements + 1, int(round(duration / res.dt)) // every + 1)
-    check_seed(options.get("seed"))
-
-
-def _lambda(material, min_fragment_length: float | None) -> float:
-    """lambda [m]: the argument, else the material's min_fragment_length."""
-    if min_fragment_length is None:
-        if material.min_fragment_length is None:
-            raise ParameterError("min_fragment_length must be given (>= 0 m): the material has none")
-        return material.min_fragment_length
-    return min_fragment_length
-
-
-def replay(material, end_distance: float, twist: float = 0.0, *,
-           min_fragment_length: float | None = None, n_elements: "int | str" = "auto",
-           criterion: str = "paper", fracture_model: "str | FractureModel | None" = None,
-           dt: float | None = None, shape_disorder: float = 0.0, **options) -> CascadeResult:
-    """Replay an experiment: the rod twisted by Tw [rad] broke at end distance D [m]; its
-    equilibrium there is on the point of fracture (sigma_c = its peak stress, the paper's
-    simulations). n_elements and dt default to a converged resolution (resolution.resolve);
-    shape_disorder [m] moves the equilibrium and relaxes it again (imperfect_equilibrium);
-    options go to run_cascade (duration, seed, strength_disorder, ...)."""
-    from .statics import check_twist_below_yield, loaded_equilibrium
-
-    lam = _lambda(material, min_fragment_length)
-    res = resolve(material, lam, n_elements, dt, fracture_model)
-    check_run_size(res, options)
-    if material.critical_stress is not None:  # a twist past torsional yield breaks the rod unbent
-        check_twist_below_yield(material, twist, material.critical_stress, criterion)
-    eq = loaded_equilibrium(material, end_distance, twist, n_elements=res.n_elements, criterion=criterion)
-    eq, shape = imperfect_equilibrium(eq, shape_disorder, options.get("seed"))
-    result = run_cascade(eq.rod, eq.boundary, "replay", lam, criterion=criterion, dt=res.dt,
-                         fracture_model=fracture_model, **options)
-    result.settings.update(end_distance=eq.end_distance, twist=twist, mode="replay", **shape,
-                           **res.summary())
-    return result
-
-
-def predict(material, twist: float = 0.0, *, critical_stress: float | None = None,
-            min_fragment_length: float | None = None, n_elements: "int | str" = "auto",
-            criterion: str = "paper", fracture_model: "str | FractureModel | None" = None,
-            dt: float | None = None, shape_disorder: float = 0.0, **options) -> CascadeResult:
-    """Predict an experiment: twist by Tw [rad], bend quasi-statically until the peak stress
-    reaches sigma_c [Pa] (default the material's critical_stress), then the cascade; n_elements
-    and dt default to a converged resolution (resolution.resolve); shape_disorder as in replay."""
-    from .statics import fracture_end_distance
-
-    lam = _lambda(material, min_fragment_length)
-    res = resolve(material, lam, n_elements, dt, fracture_model)
-    check_run_size(res, options)
-    end_distance, eq = fracture_end_distance(material, critical_stress, twist, criterion=criterion,
-                                             n_elements=res.n_elements)
-    eq, shape = imperfect_equilibrium(eq, shape_disorder, options.get("seed"))
-    result = run_cascade(eq.rod, eq.boundary, "replay", lam, criterion=criterion, dt=res.dt,
-                         fracture_model=fracture_model, **options)
-    result.settings.update(end_distance=end_distance, twist=twist, mode="predict", **shape,
-                           **res.summary())
-    return result

@@ -1,0 +1,132 @@
+"""The experiments of the paper from a loaded equilibrium: replay a measured end distance at
+fracture, predict it from sigma_c, with optional shape disorder relaxed before the fracture
+test."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+
+from ..dynamics import check_history_memory
+from ..fracture import FractureModel
+from ..material import ParameterError, require_nonnegative, require_positive
+from ..resolution import resolve
+from ..rod import Rod
+
+from .result import CascadeResult
+from .run import check_seed, run_cascade
+
+
+#: sine modes of the shape disorder (shortest wavelength 2 L / SHAPE_MODES, on every mesh)
+SHAPE_MODES = 8
+
+#: second seed word of the shape disorder's random stream (the strengths use the seed alone)
+SHAPE_STREAM = 1
+
+
+def shape_imperfection(rod: Rod, amplitude: float, rng: np.random.Generator,
+                       n_modes: int = SHAPE_MODES) -> np.ndarray:
+    """A smooth random displacement (M, 3) [m] normal to the centre line, the same field on every
+    mesh for one seed: sum over k = 1..n_modes of sin(k pi s / L) (a_k n_1 + b_k n_2), with
+    a_k, b_k normal of variance amplitude^2 / n_modes (RMS displacement = amplitude); n_2 is the
+    lab z axis made normal to the vertex tangent, n_1 = t x n_2."""
+    s = rod.arc_length / rod.material.length
+    coefficients = rng.standard_normal((2, n_modes)) * (amplitude / math.sqrt(n_modes))
+    shapes = np.sin(np.pi * np.outer(s, np.arange(1, n_modes + 1)))   # (M, n_modes)
+    edges = rod.positions[1:] - rod.positions[:-1]
+    edges /= np.linalg.norm(edges, axis=1)[:, None]
+    tangent = np.zeros_like(rod.positions)   # at a vertex: the bisector of its edges' tangents
+    tangent[:-1] += edges
+    tangent[1:] += edges
+    tangent /= np.linalg.norm(tangent, axis=1)[:, None]
+    normal_2 = np.array([0.0, 0.0, 1.0]) - tangent[:, 2:3] * tangent
+    weak = np.linalg.norm(normal_2, axis=1) < 0.1            # tangent nearly along z
+    normal_2[weak] = np.array([1.0, 0.0, 0.0]) - tangent[weak, 0:1] * tangent[weak]
+    normal_2 /= np.linalg.norm(normal_2, axis=1)[:, None]
+    normal_1 = np.cross(tangent, normal_2)
+    return (shapes @ coefficients[0])[:, None] * normal_1 + (shapes @ coefficients[1])[:, None] * normal_2
+
+
+def imperfect_equilibrium(eq, amplitude: float, seed: int | None):
+    """Shape disorder: eq's shape moved by shape_imperfection(amplitude [m]) and relaxed to
+    equilibrium at the same end distance and twist before the fracture test (statics.relaxed);
+    returns (the relaxed Equilibrium, settings: shape_disorder [m], shape_relaxation = the largest
+    distance [m] of the relaxed centre line from eq's). A naturally straight rod keeps no memory
+    of a shape change, so shape_relaxation is ~0 unless the disorder selected another branch."""
+    from ..statics import relaxed
+
+    amplitude = require_nonnegative("shape_disorder", amplitude, "m")
+    if amplitude == 0.0:
+        return eq, {"shape_disorder": 0.0, "shape_relaxation": 0.0}
+    rng = np.random.default_rng(None if seed is None else [check_seed(seed), SHAPE_STREAM])
+    moved = relaxed(eq, shape_imperfection(eq.rod, amplitude, rng))
+    distance = float(np.max(np.linalg.norm(moved.positions - eq.positions, axis=1)))
+    return moved, {"shape_disorder": amplitude, "shape_relaxation": distance}
+
+
+def check_run_size(res, options: dict) -> None:
+    """Refuse, before any statics, a cascade whose history would not fit (see check_history_memory)."""
+    duration = require_positive("duration", options.get("duration", 2e-3), "s")
+    interval = options.get("sample_interval", 1e-5)
+    every = 1 if interval is None else max(1, int(round(require_positive("sample_interval", interval, "s") / res.dt)))
+    check_history_memory(res.n_elements + 1, int(round(duration / res.dt)) // every + 1)
+    check_seed(options.get("seed"))
+
+
+def min_fragment_length_of(material, min_fragment_length: float | None) -> float:
+    """lambda [m]: the argument, else the material's min_fragment_length."""
+    if min_fragment_length is None:
+        if material.min_fragment_length is None:
+            raise ParameterError("min_fragment_length must be given (>= 0 m): the material has none")
+        return material.min_fragment_length
+    return min_fragment_length
+
+
+def replay(material, end_distance: float, twist: float = 0.0, *,
+           min_fragment_length: float | None = None, n_elements: "int | str" = "auto",
+           criterion: str = "paper", fracture_model: "str | FractureModel | None" = None,
+           dt: float | None = None, shape_disorder: float = 0.0, **options) -> CascadeResult:
+    """Replay an experiment: the rod twisted by Tw [rad] broke at end distance D [m]; its
+    equilibrium there is on the point of fracture (sigma_c = its peak stress, the paper's
+    simulations). n_elements and dt default to a converged resolution (resolution.resolve);
+    shape_disorder [m] moves the equilibrium and relaxes it again (imperfect_equilibrium);
+    options go to run_cascade (duration, seed, strength_disorder, ...)."""
+    from ..statics import check_twist_below_yield, loaded_equilibrium
+
+    lam = min_fragment_length_of(material, min_fragment_length)
+    res = resolve(material, lam, n_elements, dt, fracture_model)
+    check_run_size(res, options)
+    if material.critical_stress is not None:  # a twist past torsional yield breaks the rod unbent
+        check_twist_below_yield(material, twist, material.critical_stress, criterion)
+    eq = loaded_equilibrium(material, end_distance, twist, n_elements=res.n_elements, criterion=criterion)
+    eq, shape = imperfect_equilibrium(eq, shape_disorder, options.get("seed"))
+    result = run_cascade(eq.rod, eq.boundary, "replay", lam, criterion=criterion, dt=res.dt,
+                         fracture_model=fracture_model, **options)
+    return replace(result, settings=replace(
+        result.settings, end_distance=eq.end_distance, twist=twist, mode="replay", **shape,
+        converged_n_elements=res.auto_n_elements))
+
+
+def predict(material, twist: float = 0.0, *, critical_stress: float | None = None,
+            min_fragment_length: float | None = None, n_elements: "int | str" = "auto",
+            criterion: str = "paper", fracture_model: "str | FractureModel | None" = None,
+            dt: float | None = None, shape_disorder: float = 0.0, **options) -> CascadeResult:
+    """Predict an experiment: twist by Tw [rad], bend quasi-statically until the peak stress
+    reaches sigma_c [Pa] (default the material's critical_stress), then the cascade; n_elements
+    and dt default to a converged resolution (resolution.resolve); shape_disorder as in replay."""
+    from ..statics import fracture_end_distance
+
+    lam = min_fragment_length_of(material, min_fragment_length)
+    res = resolve(material, lam, n_elements, dt, fracture_model)
+    check_run_size(res, options)
+    end_distance, eq = fracture_end_distance(material, critical_stress, twist, criterion=criterion,
+                                             n_elements=res.n_elements)
+    eq, shape = imperfect_equilibrium(eq, shape_disorder, options.get("seed"))
+    result = run_cascade(eq.rod, eq.boundary, "replay", lam, criterion=criterion, dt=res.dt,
+                         fracture_model=fracture_model, **options)
+    return replace(result, settings=replace(
+        result.settings, end_distance=end_distance, twist=twist, mode="predict", **shape,
+        converged_n_elements=res.auto_n_elements))
+

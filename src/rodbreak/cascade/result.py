@@ -1,0 +1,141 @@
+"""What a cascade returns: the fracture events, the settings it ran under (typed), and the
+CascadeResult with its history."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+from ..history import History
+from ..rod import Rod
+
+
+#: settings every cascade summary reports: its resolution and fracture model
+RESOLUTION_KEYS = ("n_elements", "dt_s", "edges_per_lambda", "fracture_model", "crack_speed_m_s",
+                   "opening_time_s", "incubation_time_s")
+
+
+
+@dataclass(frozen=True)
+class FractureEvent:
+    """One fracture: time [s] it started, arc-length position [m], the stress the criterion
+    compared (averaged over the incubation time in the dynamic model) and the critical stress
+    there [Pa], the piece that broke (index along the rod at that time) and the elastic energy
+    the crack released [J] (paper model: the bending and twist energy of the broken joint;
+    dynamic model: the work released while the crack opened; never negative), and the link the
+    crack became in the final vertex layout (the gap link; -1 while it is not cut)."""
+
+    time: float
+    position: float
+    stress: float
+    critical_stress: float
+    piece: int
+    released_energy: float
+    link: int = -1
+
+    def as_dict(self) -> dict:
+        """JSON-ready fields with units in the names."""
+        return {"time_s": self.time, "position_m": self.position, "stress_pa": self.stress,
+                "critical_stress_pa": self.critical_stress, "piece": self.piece,
+                "released_energy_j": self.released_energy, "link": self.link}
+
+
+@dataclass(frozen=True)
+class CascadeSettings(Mapping):
+    """How a cascade was run and how its rod was loaded, as typed fields set when the result is
+    made (SI units; None where it does not apply). It reads like a dict too (settings["dt_s"],
+    dict(settings)), for files and tables; dt_s is another name for dt."""
+
+    dt: float
+    duration: float
+    freeze_fragments: bool
+    strength_disorder: float
+    seed: int | None
+    n_elements: int
+    edges_per_lambda: float
+    fracture_model: str
+    crack_speed_m_s: float | None
+    opening_time_s: float
+    incubation_time_s: float
+    mode: str = "cascade"                  # replay, predict, quench, or cascade (from a given rod)
+    protocol: str | None = None            # twist, quench (the sweep protocol)
+    end_distance: float | None = None      # at the first fracture [m]
+    twist: float | None = None             # [rad]
+    shape_disorder: float = 0.0            # [m]
+    shape_relaxation: float = 0.0          # [m]
+    converged_n_elements: int | None = None  # what resolution.resolve would choose
+    speed: float | None = None             # quench: relative end speed [m/s]
+    quasi_static_end_distance: float | None = None  # quench [m]
+    switch_end_distance: float | None = None        # quench: where the dynamics took over [m]
+    kinetic_to_elastic: float | None = None         # quench: energy ratio at the switch
+
+    def __getitem__(self, key: str):
+        """The field `key` (dt_s: dt)."""
+        if key == "dt_s":
+            return self.dt
+        if key not in _SETTINGS_FIELDS:
+            raise KeyError(key)
+        return getattr(self, key)
+
+    def __iter__(self):
+        """Field names, then dt_s."""
+        return iter(_SETTINGS_FIELDS + ("dt_s",))
+
+    def __len__(self) -> int:
+        """Number of keys."""
+        return len(_SETTINGS_FIELDS) + 1
+
+
+_SETTINGS_FIELDS = tuple(f.name for f in fields(CascadeSettings))
+
+
+@dataclass
+class CascadeResult(History):
+    """A cascade: its History in the final vertex layout (history.History), the effective
+    stress history (S, M) [Pa], fracture events, fragments, arc_length (M,) [m] of the final
+    vertices. kappa_c [1/m] and sigma_c [Pa] are the curvature and critical stress of the first
+    fracture; C = max curvature after it / kappa_c (paper, text before Eq. 7) and C_peak come
+    from a companion run without further cracks (binary_fracture_ratio), made where run_cascade
+    was asked to measure them (None otherwise, and without a fracture).
+    """
+
+    events: list[FractureEvent]
+    fragment_lengths: np.ndarray
+    stress: np.ndarray
+    arc_length: np.ndarray
+    kappa_c: float
+    sigma_c: float
+    min_fragment_length: float
+    initial: Rod
+    final: Rod
+    frozen_kinetic_energy: float = 0.0
+    criterion: str = "paper"
+    settings: CascadeSettings | None = None
+    C: float | None = None
+    C_peak: float | None = None
+
+    @property
+    def n_fragments(self) -> int:
+        """Number of pieces at the end."""
+        return int(self.fragment_lengths.size)
+
+    @property
+    def released_energy(self) -> float:
+        """Elastic energy released by all cracks [J]."""
+        return float(sum(e.released_energy for e in self.events))
+
+    def summary(self) -> dict:
+        """JSON-ready summary: n_fragments, fragment_lengths_m, events, kappa_c_per_m, sigma_c_pa, C."""
+        return {"n_fragments": self.n_fragments,
+                "fragment_lengths_m": [float(x) for x in self.fragment_lengths],
+                "events": [e.as_dict() for e in self.events],
+                "kappa_c_per_m": self.kappa_c, "sigma_c_pa": self.sigma_c,
+                "C": self.C, "C_peak": self.C_peak, "min_fragment_length_m": self.min_fragment_length,
+                "end_distance_m": self.settings.get("end_distance"),
+                "twist_rad": self.settings.get("twist"), "criterion": self.criterion,
+                "shape_disorder_m": self.settings.get("shape_disorder"),
+                "shape_relaxation_m": self.settings.get("shape_relaxation"),
+                **{k: self.settings.get(k) for k in RESOLUTION_KEYS}}
+
