@@ -1,5 +1,6 @@
-"""Calibration from bench measurements (calibrate.py): round trips on synthetic data, Monte Carlo checks
-of the propagated uncertainties, the decay fit, CSV unit parsing and the trials import."""
+"""Calibration from bench measurements (rodbreak.calibrate): round trips on synthetic data, Monte Carlo
+and finite-difference checks of the propagated uncertainties, the decay fit, CSV unit parsing and the
+trials import against the closed-form elastica."""
 
 import math
 from pathlib import Path
@@ -7,17 +8,20 @@ from pathlib import Path
 import numpy as np
 import pytest
 from scipy.linalg import eigvals
+from scipy.optimize import brentq
+from scipy.special import ellipe, ellipk
 
 import rodbreak as rb
 from rodbreak import calibrate as cal
 from rodbreak import statics
 from rodbreak.material import ParameterError
 
-E, MU, R, RHO, G = 3.8e9, 1.46e9, 0.7e-3, 1500.0, cal.STANDARD_GRAVITY
+E, MU, R, RHO, G = 3.8e9, 1.46e9, 0.7e-3, 1500.0, 9.80665      # G: standard gravity [m/s^2]
 I = math.pi * R ** 4 / 4
 J = 2 * I
 I0 = 2.0e-6
 DATA = Path(__file__).resolve().parents[1] / "examples" / "data"
+FIXED_PINNED_K = math.pi / brentq(lambda x: math.tan(x) - x, 4.0, 4.6)   # pi / (first root of tan x = x)
 
 
 def buckling_masses(lengths, youngs=E, radius=R, k=1.0):
@@ -28,6 +32,18 @@ def buckling_masses(lengths, youngs=E, radius=R, k=1.0):
 def pendulum_omegas(lengths, shear=MU, radius=R, inertia=I0):
     """omega [rad/s] = sqrt(mu J / (I_0 l))."""
     return np.sqrt(shear * math.pi * radius ** 4 / 2 / (inertia * np.asarray(lengths)))
+
+
+def central_differences(f, x, h=1e-6):
+    """Partial derivatives (p,) of f at x (p,) by central differences of relative step h."""
+    x = np.asarray(x, dtype=float)
+    steps = np.diag(h * np.abs(x))
+    return np.array([(f(x + step) - f(x - step)) / (2 * step[i]) for i, step in enumerate(steps)])
+
+
+def first_order_stderr(f, x, sigma):
+    """sqrt(sum (df/dx_i sigma_i)^2) for independent inputs x (p,) with standard errors sigma (p,)."""
+    return float(np.sqrt(np.sum((central_differences(f, x) * np.asarray(sigma)) ** 2)))
 
 
 def write(tmp_path, name, text):
@@ -56,17 +72,56 @@ def test_estimate_components_and_covariance():
     assert cal.as_estimate(3.0, "x").stderr == 0.0
     with pytest.raises(ParameterError, match="x must be"):
         cal.as_estimate("abc", "x")
+    assert str(cal.Estimate(1.5e-3, 2.5e-5, 4, "m")) == "0.0015 ± 2.5e-05 m (n=4)"
+
+
+def test_named_source_correlates_separate_calls_like_the_cli():
+    """A float radius with its stderr, passed to each fit, is one shared source: cov = (2 rho s / r)(4 E s / r)."""
+    sigma_r = 0.01e-3
+    lengths = np.full(4, 0.24)
+    rho = cal.density_from_weighing(RHO * math.pi * R ** 2 * lengths, lengths, R, sigma_r)
+    lb = np.linspace(0.08, 0.24, 6)
+    e = cal.youngs_modulus_from_buckling(lb, buckling_masses(lb), R, sigma_r).youngs_modulus
+    assert rho.stderr == pytest.approx(2 * RHO * sigma_r / R, rel=1e-9)
+    assert e.stderr == pytest.approx(4 * E * sigma_r / R, rel=1e-9)
+    assert cal.covariance(rho, e) == pytest.approx(8 * RHO * E * (sigma_r / R) ** 2, rel=1e-9)
+    assert cal.correlation(rho, e) == pytest.approx(1.0, abs=1e-9)
+    unshared = cal.density_from_weighing(RHO * math.pi * R ** 2 * lengths, lengths, cal.Estimate(R, sigma_r))
+    assert cal.covariance(unshared, e) == 0.0 and unshared.stderr == pytest.approx(rho.stderr, rel=1e-12)
+
+
+def test_propagated_errors_match_finite_differences():
+    """b = 3 I_0 gamma / (rho J l) and b / (pi sqrt(mu / rho) / L) against central differences."""
+    x = np.array([0.31, 2.1e-6, 1480.0, 0.69e-3, 0.2])                  # gamma, I_0, rho, r, l
+    sigma = np.array([0.004, 0.05e-6, 30.0, 0.01e-3, 1e-3])
+    inputs = [cal.Estimate(v, s) for v, s in zip(x, sigma)]
+    b = cal.twist_damping_from_pendulum(*inputs)
+
+    def damping(v):
+        return 3 * v[1] * v[0] / (v[2] * math.pi * v[3] ** 4 / 2 * v[4])
+
+    assert b.value == pytest.approx(damping(x), rel=1e-12)
+    assert b.stderr == pytest.approx(first_order_stderr(damping, x, sigma), rel=1e-6)
+    y = np.array([1.7e4, 1.45e9, 1480.0, 0.24])                            # b, mu, rho, L
+    sigma_y = np.array([800.0, 0.08e9, 30.0, 1e-3])
+    ratio = cal.critical_damping_ratio(*[cal.Estimate(v, s) for v, s in zip(y, sigma_y)])
+
+    def ratio_of(v):
+        return v[0] * v[3] / (math.pi * math.sqrt(v[1] / v[2]))
+
+    assert ratio.value == pytest.approx(ratio_of(y), rel=1e-12)
+    assert ratio.stderr == pytest.approx(first_order_stderr(ratio_of, y, sigma_y), rel=1e-6)
 
 
 # --- Euler buckling ---------------------------------------------------------------------------
 
 @pytest.mark.parametrize("ends, k", [("pinned-pinned", 1.0), ("fixed-free", 2.0), ("fixed-fixed", 0.5),
-                                     ("pinned_fixed", cal.EFFECTIVE_LENGTH_FACTORS["fixed-pinned"]),
+                                     ("pinned_fixed", FIXED_PINNED_K),
                                      ("clamped-free", 2.0), (0.8, 0.8)])
 def test_buckling_round_trip_exact(ends, k):
     lengths = np.linspace(0.08, 0.24, 9)
     fit = cal.youngs_modulus_from_buckling(lengths, buckling_masses(lengths, k=k), R, end_conditions=ends)
-    assert fit.effective_length_factor == k
+    assert fit.effective_length_factor == pytest.approx(k, rel=1e-12)
     assert fit.youngs_modulus.value == pytest.approx(E, rel=1e-10)
     assert fit.per_sample == pytest.approx(np.full(9, E), rel=1e-10)
     assert fit.per_sample_mean.value == pytest.approx(E, rel=1e-10)
@@ -270,6 +325,14 @@ def test_decay_fit_with_noise_recovers_gamma_and_omega():
     assert np.std(omegas, ddof=1) == pytest.approx(omega_err, rel=0.25)
     assert fit.residuals.shape == t.shape and fit.covariance.shape == (5, 5)
     assert np.std(fit.residuals) == pytest.approx(0.005, rel=0.1)
+    # the parameters carry the fit covariance (A, gamma, omega_d, phi, c): omega_0 = hypot(omega_d, gamma)
+    cov = fit.covariance
+    parameters = (fit.amplitude, fit.decay_rate, fit.angular_frequency, fit.phase, fit.offset)
+    carried = np.array([[cal.covariance(a, b) for b in parameters] for a in parameters])
+    assert carried == pytest.approx(cov, rel=1e-9, abs=1e-12 * np.abs(cov).max())
+    w0 = fit.natural_frequency.value
+    gradient = np.array([0.0, fit.decay_rate.value / w0, fit.angular_frequency.value / w0, 0.0, 0.0])
+    assert fit.natural_frequency.stderr == pytest.approx(math.sqrt(gradient @ cov @ gradient), rel=1e-9)
 
 
 def test_decay_fit_rejects_overdamped_or_short_trace():
@@ -408,20 +471,32 @@ def test_decay_csv_degrees_vs_radians(tmp_path):
 
 # --- measured trials ----------------------------------------------------------------------------------
 
-def test_trials_import_matches_statics(tmp_path):
+def elastica_curvature(end_distance, length):
+    """kappa_max [1/m] of the pinned-pinned elastica: d / L = 2 E(m) / K(m) - 1, kappa_max L = 4 sqrt(m) K(m)."""
+    m = brentq(lambda m: 2 * ellipe(m) / ellipk(m) - 1 - end_distance / length, 1e-12, 0.8)
+    return 4 * math.sqrt(m) * ellipk(m) / length
+
+
+def test_trials_import_against_elastica_and_direct_equilibria(tmp_path):
     path = write(tmp_path, "trials.csv", "twist [deg],end_distance [cm],fragments,speed [mm/s]\n"
-                 "0,17.0,4,2.5\n180,19.5,3,2.5\n90,18.0,3,3\n330,23.0,2,1\n")
+                 "0,17.0,4,2.5\n180,19.5,3,2.5\n90,18.0,3,3\n330,23.0,2,1\n0,21.0,2,1\n")
     material = rb.spaghetti()
     table = cal.import_trials(path, material)
-    assert list(table.columns) == list(cal.TRIAL_COLUMNS)
-    assert table["twist_rad"].to_numpy() == pytest.approx(np.radians([0, 180, 90, 330]), rel=1e-14)
-    assert table["end_distance_m"].to_numpy() == pytest.approx([0.17, 0.195, 0.18, 0.23], rel=1e-14)
-    assert table["n_fragments"].tolist() == [4, 3, 3, 2]
-    assert table["speed_m_s"].to_numpy() == pytest.approx([2.5e-3, 2.5e-3, 3e-3, 1e-3])
-    expected = [statics.critical_curvature_at(material, d, tw)
-                for tw, d in zip(table["twist_rad"], table["end_distance_m"])]
-    assert table["kappa_c_per_m"].to_numpy() == pytest.approx(expected, rel=1e-7)
-    assert expected[0] > expected[2] > expected[1] > expected[3]     # more twist, straighter at fracture
+    assert list(table.columns) == ["twist_rad", "end_distance_m", "n_fragments", "speed_m_s", "kappa_c_per_m"]
+    assert table["twist_rad"].to_numpy() == pytest.approx(np.radians([0, 180, 90, 330, 0]), rel=1e-14)
+    assert table["end_distance_m"].to_numpy() == pytest.approx([0.17, 0.195, 0.18, 0.23, 0.21], rel=1e-14)
+    assert table["n_fragments"].tolist() == [4, 3, 3, 2, 2]
+    assert table["speed_m_s"].to_numpy() == pytest.approx([2.5e-3, 2.5e-3, 3e-3, 1e-3, 1e-3])
+    kappa = table["kappa_c_per_m"].to_numpy()
+    # untwisted: the closed-form elastica (to the discretisation error of the rod)
+    for row in (0, 4):
+        assert kappa[row] == pytest.approx(elastica_curvature(table["end_distance_m"][row], material.length),
+                                           rel=1e-3)
+    # twisted: the equilibrium solved directly at (D, Tw), not along the loading history
+    for row in (1, 2, 3):
+        direct = statics.equilibrium(material, table["end_distance_m"][row], table["twist_rad"][row])
+        assert kappa[row] == pytest.approx(direct.kappa_max, rel=1e-7)
+    assert kappa[0] > kappa[2] > kappa[1] > kappa[3]     # more twist, straighter at fracture
 
 
 def test_trials_import_validation(tmp_path):
