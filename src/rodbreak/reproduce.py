@@ -17,6 +17,7 @@ import pandas as pd
 
 from . import analysis, io, theory
 from .material import ParameterError, preset
+from .theory import REFERENCE_SPEED
 from .plots import (plot_cascade_history, plot_cascade_snapshots, plot_phase_diagram,
                     plot_quench_scaling, save_figure)
 from .sweep import ensemble_points, grid_points, run_sweep
@@ -179,16 +180,16 @@ def quench_experiment(folder, speeds, *, samples: int = 2, strength_disorder: fl
     lengths = analysis.smallest_fragment_by_speed(ok, speed="speed", lengths="fragment_lengths_m")
     numbers = analysis.fragment_number_by_speed(ok, speed="speed", fragments="n_fragments")
     v = lengths["speed"].to_numpy()
-    length_fit = analysis.fit_power_law(v, lengths["mean_smallest_length_m"], reference_x=3e-3)
-    number_fit = analysis.fit_power_law(numbers["speed"], numbers["mean_fragments"], reference_x=3e-3)
+    length_fit = analysis.fit_power_law(v, lengths["mean_smallest_length_m"], reference_x=REFERENCE_SPEED)
+    number_fit = analysis.fit_power_law(numbers["speed"], numbers["mean_fragments"], reference_x=REFERENCE_SPEED)
     grid = np.geomspace(v.min(), v.max(), 50)
     fig = plot_quench_scaling(v, lengths["mean_smallest_length_m"], numbers["mean_fragments"],
                               length_err=lengths["sem_smallest_length_m"].fillna(0),
                               number_err=numbers["sem_fragments"].fillna(0),
                               length_fit=(grid, analysis.power_law(grid, length_fit.prefactor,
-                                                                   length_fit.exponent, 3e-3)),
+                                                                   length_fit.exponent, REFERENCE_SPEED)),
                               number_fit=(grid, analysis.power_law(grid, number_fit.prefactor,
-                                                                   number_fit.exponent, 3e-3)))
+                                                                   number_fit.exponent, REFERENCE_SPEED)))
     files = [str(p) for p in save_figure(fig, folder / "quench_scaling")]
     files.append(str(io.write_table(lengths.merge(numbers, on="speed"), folder / "quench_by_speed.csv")))
     slowest = numbers.loc[numbers["speed"].idxmin()]

@@ -20,6 +20,11 @@ from .problem import (DEFAULT_MAX_ITER, DEFAULT_TOL, StaticsError, check_end_dis
 from .snap import _snap
 
 
+#: a loading path starts where 1 - D / L is START_GAP (the rod barely bent): D = NEARLY_STRAIGHT L
+START_GAP = 1e-3
+NEARLY_STRAIGHT = 1.0 - START_GAP
+#: continuation steps of a loading path, and of the search for the fracture end distance
+PATH_STEPS, FRACTURE_PATH_STEPS = 32, 48
 CONTINUATION_MAX_ITER = 50   # Newton iterations from a path's predictor before its branch counts as lost
 
 
@@ -34,7 +39,7 @@ def loaded_equilibrium(material: Material, end_distance: float, twist: float = 0
     elastica start is on the branch already."""
     d = check_end_distance(end_distance, material.length)
     twist = check_twist(twist)
-    if twist == 0.0 or d >= 0.999 * material.length:
+    if twist == 0.0 or d >= NEARLY_STRAIGHT * material.length:
         return equilibrium(material, d, twist, n_elements=n_elements, criterion=criterion)
     try:
         path = loading_path(material, twist, end_distances=n_steps, d_min=d,
@@ -114,10 +119,10 @@ class LoadingPath:
 
 
 def default_end_distances(length: float, n_steps: int, d_min: float) -> np.ndarray:
-    """n_steps end distances (K,) [m] from 0.999 L down to d_min, evenly spaced in sqrt(1 - D/L) (about evenly in curvature)."""
-    top, bottom = math.sqrt(1e-3), math.sqrt(1.0 - d_min / length)
+    """n_steps end distances (K,) [m] from NEARLY_STRAIGHT L down to d_min, evenly spaced in sqrt(1 - D/L) (about evenly in curvature)."""
+    top, bottom = math.sqrt(START_GAP), math.sqrt(1.0 - d_min / length)
     if bottom <= top:
-        raise ParameterError(f"d_min must be in (0, {0.999 * length:g} m), got {d_min!r}")
+        raise ParameterError(f"d_min must be in (0, {NEARLY_STRAIGHT * length:g} m), got {d_min!r}")
     root_gap = np.linspace(top, bottom, n_steps)
     return length * (1.0 - root_gap ** 2)
 
@@ -126,9 +131,9 @@ def loading_path(material: Material, twist: float = 0.0, end_distances=None,
                  d_min: float | None = None, n_elements: int | None = None,
                  stop_at_stress: float | None = None, criterion: str = "paper",
                  tol: float = DEFAULT_TOL, max_iter: int = DEFAULT_MAX_ITER) -> LoadingPath:
-    """Continuation in D from near-straight (0.999 L) down to d_min (default 0.2 L) at twist Tw [rad].
+    """Continuation in D from near-straight (NEARLY_STRAIGHT L) down to d_min (default 0.2 L) at twist Tw [rad].
 
-    end_distances: decreasing array [m], or a number of steps (default 32, spaced evenly in
+    end_distances: decreasing array [m], or a number of steps (default PATH_STEPS, spaced evenly in
     sqrt(1 - D/L)). Each step starts from a predictor (_predictor: linear in s = sqrt(1 - D/L)
     through the last two steps of the branch, or along the branch tangent), scaled in x to the
     new D, and Newton follows the branch in a few iterations (2 to 5 for spaghetti at 50 to 2000
@@ -149,10 +154,10 @@ def loading_path(material: Material, twist: float = 0.0, end_distances=None,
             raise ParameterError(f"stop_at_stress must be > 0 Pa, got {stop_at_stress!r}")
         check_twist_below_yield(material, twist, stop_at_stress, criterion)
     d_min = 0.2 * length if d_min is None else float(d_min)
-    if not (math.isfinite(d_min) and 0.0 < d_min < 0.999 * length):
-        raise ParameterError(f"d_min must be in (0, 0.999 L = {0.999 * length:g} m), got {d_min!r}")
+    if not (math.isfinite(d_min) and 0.0 < d_min < NEARLY_STRAIGHT * length):
+        raise ParameterError(f"d_min must be in (0, {NEARLY_STRAIGHT:g} L = {NEARLY_STRAIGHT * length:g} m), got {d_min!r}")
     if end_distances is None or np.ndim(end_distances) == 0:
-        n_steps = 32 if end_distances is None else end_distances
+        n_steps = PATH_STEPS if end_distances is None else end_distances
         if int(n_steps) != n_steps or n_steps < 1:
             raise ParameterError(f"end_distances as a number of steps must be an integer >= 1, got {n_steps!r}")
         distances = default_end_distances(length, int(n_steps), d_min)
@@ -280,7 +285,7 @@ def fracture_end_distance(material: Material, sigma_c: float | None = None, twis
         sigma_c = material.critical_stress
     check_twist_below_yield(material, twist, sigma_c, criterion)
     d_min = 0.05 * material.length if d_min is None else d_min
-    path = loading_path(material, twist, end_distances=48, d_min=d_min, n_elements=n_elements,
+    path = loading_path(material, twist, end_distances=FRACTURE_PATH_STEPS, d_min=d_min, n_elements=n_elements,
                         stop_at_stress=sigma_c, criterion=criterion)
     if path.fracture is None:
         reached = path.equilibria[-1].peak_stress
