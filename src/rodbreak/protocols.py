@@ -17,7 +17,8 @@ from .fracture import FractureModel, critical_stress_value, fracture_model
 from .dynamics import DynamicsResult, simulate
 from .material import Material, ParameterError, preset, require_nonnegative, require_positive
 from .resolution import parse_elements, resolve
-from .theory import kinetic_to_bending_ratio, quench_fragment_length
+from .theory import (REFERENCE_FRAGMENT_LENGTH, REFERENCE_SPEED, kinetic_to_bending_ratio,
+                     quench_fragment_length)
 from .statics import (end_distance_derivative, equilibrium, fracture_end_distance,
                       loaded_equilibrium)
 
@@ -72,8 +73,8 @@ class Quench:
     speed: float
     twist: float = 0.0
     critical_stress: float | None = None
-    lambda0: float = 0.03
-    v0: float = 3e-3
+    lambda0: float = REFERENCE_FRAGMENT_LENGTH
+    v0: float = REFERENCE_SPEED
     min_fragment_length: float | None = None
     lead_periods: float = 1.0
     n_elements: int | str = "auto"
