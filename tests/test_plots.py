@@ -2,6 +2,7 @@
 
 import imageio.v2 as imageio
 import numpy as np
+from matplotlib.collections import LineCollection
 import pytest
 from PIL import Image
 
@@ -54,11 +55,13 @@ def test_drawn_rod_splits_pieces_and_opens_gaps(cascade):
     opened = open_cracks(cascade)
     stress = history_stress(cascade)
     last = cascade.times.size - 1
+    n_cracks = len(cascade.events)
+    assert n_cracks >= 2  # a cascade, so that the gaps below are several
     true = plots.drawn_rod(cascade.positions[last], stress[last], opened[last], plane, gap=0.0)
-    assert len(true.pieces) == cascade.n_fragments and len(true.cracks) == 3
+    assert len(true.pieces) == n_cracks + 1 and len(true.cracks) == n_cracks
     np.testing.assert_allclose(np.concatenate(true.pieces), plane.project(cascade.positions[last]))
     wide = plots.drawn_rod(cascade.positions[last], stress[last], opened[last], plane, gap=0.01)
-    for p in range(3):  # each crack opens by 1 cm more, along the rod there
+    for p in range(n_cracks):  # each crack opens by 1 cm more, along the rod there
         extra = (wide.pieces[p + 1][0] - wide.pieces[p][-1]) - (true.pieces[p + 1][0] - true.pieces[p][-1])
         along = true.pieces[p][-1] - true.pieces[p][-2]
         assert np.linalg.norm(extra) == pytest.approx(0.01)
@@ -68,7 +71,9 @@ def test_drawn_rod_splits_pieces_and_opens_gaps(cascade):
     np.testing.assert_allclose(np.mean([wide.pieces[0][0], wide.pieces[-1][-1]], axis=0),
                                np.mean([true.pieces[0][0], true.pieces[-1][-1]], axis=0))
     first = plots.drawn_rod(cascade.positions[0], stress[0], opened[0], plane, gap=0.01)
-    assert len(first.pieces) == 2  # the first crack opens at t = 0
+    # pieces = 1 + the cracks open at the first sample (the first crack opens at t = 0)
+    open_at_start = sum(e.time <= cascade.times[0] for e in cascade.events)
+    assert 0 < open_at_start < n_cracks and len(first.pieces) == 1 + open_at_start
 
 
 def test_tube_segments_interpolate_the_vertex_values():
@@ -84,9 +89,17 @@ def test_tube_segments_interpolate_the_vertex_values():
 
 def test_snapshots_png_size_and_content(cascade, tmp_path):
     fig = plots.plot_cascade_snapshots(cascade, n_snapshots=3, figsize=(4.0, 5.0), dpi=50)
-    tubes = [c for c in fig.axes[0].collections if isinstance(c, plots.LineCollection)]
+    tubes = [c for c in fig.axes[0].collections if isinstance(c, LineCollection)]
     assert len(tubes) == 3
-    assert tubes[-1].get_array().max() == pytest.approx(np.max(cascade.stress[-1]) / 1e6, rel=0.05)
+    # the last snapshot is the sample nearest 1.5 times the last crack time (after the first at t = 0);
+    # its tube colours are the stress [MPa] interpolated linearly to the midpoints of 4 sub-segments per
+    # unbroken edge, so the largest is 7/8 of the larger plus 1/8 of the smaller end value of some edge
+    first, last = cascade.events[0].time, cascade.events[-1].time
+    k = int(np.argmin(np.abs(cascade.times - (first + 1.5 * (last - first)))))
+    unbroken = ~open_cracks(cascade)[k]
+    a, b = cascade.stress[k][:-1][unbroken], cascade.stress[k][1:][unbroken]
+    expected = np.max(7 / 8 * np.maximum(a, b) + 1 / 8 * np.minimum(a, b)) / 1e6
+    assert tubes[-1].get_array().max() == pytest.approx(expected, rel=1e-12)
     (path,) = plots.save_figure(fig, tmp_path / "snap.png")
     assert png_shape(path) == (250, 200) and path.stat().st_size > 1000
     fig = plots.plot_cascade_snapshots(cascade, [0.0, 1.04e-4, 2.96e-4], dpi=20)
@@ -126,8 +139,8 @@ def test_failing_save_figure_keeps_the_old_file(cascade, tmp_path):
 def test_binary_snapshots_and_history(binary, tmp_path):
     fig = plots.plot_cascade_snapshots(binary, figsize=(5.0, 4.0), dpi=40)
     assert png_shape(plots.save_figure(fig, tmp_path / "s.png")[0]) == (160, 200)
-    fig = plots.plot_cascade_history(binary, dpi=30)
-    assert png_shape(plots.save_figure(fig, tmp_path / "h.png")[0]) == (225, 210)
+    fig = plots.plot_cascade_history(binary, dpi=30)  # default figsize (7.0, 7.5) inches
+    assert png_shape(plots.save_figure(fig, tmp_path / "h.png")[0]) == (round(7.5 * 30), round(7.0 * 30))
 
 
 def test_equilibrium_figure(tmp_path):
@@ -209,8 +222,12 @@ def test_movie_view_is_fixed_and_holds_every_frame(cascade):
         xy = np.concatenate(scene.drawn[frame].pieces)
         assert np.all((xy[:, 0] > x0) & (xy[:, 0] < x1) & (xy[:, 1] > y0) & (xy[:, 1] < y1))
     assert all(lim == limits[0] for lim in limits)
-    assert [len(d.pieces) for d in scene.drawn] == [2, 4, 4, 4, 4]
-    assert scene.stamp.get_text().startswith("t =  2.000 ms")
+    # pieces drawn = 1 + the cracks whose event time is at or before the frame's sample time
+    frame_times = cascade.times[scene.index]
+    expected = [1 + sum(e.time <= t for e in cascade.events) for t in frame_times]
+    assert expected[0] < expected[-1] == cascade.n_fragments  # the frames span the cascade
+    assert [len(d.pieces) for d in scene.drawn] == expected
+    assert scene.stamp.get_text() == f"t = {cascade.times[-1] * 1e3:6.3f} ms\n{cascade.n_fragments} pieces"
 
 
 def test_failing_movie_keeps_the_old_file(cascade, tmp_path, monkeypatch):
