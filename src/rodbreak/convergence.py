@@ -93,8 +93,10 @@ def level_row(result) -> dict:
 
 def converge(experiment: Callable[[int], object], levels: list[int],
              time_tolerance: float = TIME_TOLERANCE, value_tolerance: float = VALUE_TOLERANCE,
-             progress: Callable[[int, int], None] | None = None) -> ConvergenceReport:
-    """Run experiment(n_elements) -> CascadeResult at each level (increasing N) and compare successive levels."""
+             progress: Callable[[int, int], None] | None = None,
+             settings: dict | None = None) -> ConvergenceReport:
+    """Run experiment(n_elements) -> CascadeResult at each level (increasing N) and compare
+    successive levels; settings (JSON-ready) describe the experiment in the report."""
     levels = [int(n) for n in levels]
     if len(levels) < 2 or any(b <= a for a, b in zip(levels, levels[1:])):
         raise ParameterError(f"levels must be at least two increasing element counts, got {levels!r}")
@@ -124,7 +126,8 @@ def converge(experiment: Callable[[int], object], levels: list[int],
                 reasons.append(f"{key.split('_change')[0]} changes by {100 * last[key]:.2f} %")
         verdict = "not converged: " + "; ".join(reasons or ["outcomes differ"])
     return ConvergenceReport(rows, converged, verdict,
-                             {"time_tolerance": time_tolerance, "value_tolerance": value_tolerance})
+                             {"time_tolerance": time_tolerance, "value_tolerance": value_tolerance,
+                              **(settings or {})})
 
 
 def converge_cascade(material, twist: float = 0.0, *, end_distance: float | None = None,
@@ -156,11 +159,10 @@ def converge_cascade(material, twist: float = 0.0, *, end_distance: float | None
             return predict(material, twist, critical_stress=critical_stress, min_fragment_length=lam,
                            n_elements=n, fracture_model=model, criterion=criterion, **options)
 
-    report = converge(experiment, levels, progress=progress)
-    report.settings.update(twist_rad=twist, end_distance_m=end_distance,
-                           critical_stress_pa=critical_stress, min_fragment_length_m=lam,
-                           **model.summary(material))
-    return report
+    return converge(experiment, levels, progress=progress,
+                    settings=dict(twist_rad=twist, end_distance_m=end_distance,
+                                  critical_stress_pa=critical_stress, min_fragment_length_m=lam,
+                                  **model.summary(material)))
 
 
 def plot_convergence(report: ConvergenceReport):
