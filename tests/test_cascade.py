@@ -36,10 +36,12 @@ def test_supercritical_twist_breaks_in_two():
 
 
 def test_C_is_about_1_5_and_nearly_independent_of_kappa_c():
-    values = [cascade.replay(MAT, d, 0.0, min_fragment_length=LAM).C for d in (0.21, 0.18, 0.15)]
-    for c in values:
-        assert 1.35 < c < 1.65  # the paper finds C = 1.5 to one decimal place
-    assert max(values) - min(values) < 0.1
+    results = [cascade.replay(MAT, d, 0.0, min_fragment_length=LAM) for d in (0.21, 0.18, 0.15)]
+    for r in results:
+        assert r.C_peak == pytest.approx(1.5, abs=0.05)  # the paper's C, the instantaneous peak
+        assert 1.36 < r.C < 1.41 < r.C_peak              # the README's range; averaging lowers it
+    values = [r.C for r in results]
+    assert max(values) - min(values) < 0.03  # kappa_c changes by 35 % over these end distances
 
 
 def test_events_respect_the_minimum_fragment_length():
