@@ -38,14 +38,26 @@ def test_power_law_weighted_coverage_and_standard_errors():
 
 
 def test_power_law_unweighted_recovers_exponent_and_prefactor():
+    """Unweighted: the ordinary least-squares closed forms on (log x, log y): slope Sxy / Sxx, standard
+    error s / sqrt(Sxx) and se(log a) = s sqrt(1/n + mean^2 / Sxx) with s^2 = SSR / (n - 2)."""
     rng = np.random.default_rng(7)
     x = np.geomspace(1.0, 100.0, 60)
     s_log = 0.05
     y = 3.0 * x ** 0.25 * np.exp(s_log * rng.normal(size=x.size))
     fit = analysis.fit_power_law(x, y)
-    se_theory = s_log / math.sqrt(np.sum((np.log(x) - np.log(x).mean()) ** 2))
+    lx, ly = np.log(x), np.log(y)
+    sxx = np.sum((lx - lx.mean()) ** 2)
+    slope = np.sum((lx - lx.mean()) * (ly - ly.mean())) / sxx
+    log_a = ly.mean() - slope * lx.mean()
+    s = math.sqrt(np.sum((ly - log_a - slope * lx) ** 2) / (x.size - 2))
+    assert fit.exponent == pytest.approx(slope, rel=1e-9)
+    assert fit.prefactor == pytest.approx(math.exp(log_a), rel=1e-9)
+    assert fit.exponent_stderr == pytest.approx(s / math.sqrt(sxx), rel=1e-7)
+    assert fit.prefactor_stderr == pytest.approx(fit.prefactor * s * math.sqrt(1 / x.size + lx.mean() ** 2 / sxx),
+                                                 rel=1e-7)
+    # and the estimate of the noise is the one put in (58 degrees of freedom: 9 % spread)
+    assert s == pytest.approx(s_log, rel=0.2)
     assert abs(fit.exponent - 0.25) < 3 * fit.exponent_stderr  # 1.8 sigma for this seed
-    assert fit.exponent_stderr == pytest.approx(se_theory, rel=0.25)
     assert abs(fit.prefactor - 3.0) < 3 * fit.prefactor_stderr  # correlated with the exponent at x_ref = 1
     assert fit.reduced_chi2 is None and fit.n_points == 60
     np.testing.assert_allclose(analysis.power_law(x, fit.prefactor, fit.exponent),
@@ -92,7 +104,14 @@ def test_quench_helpers_recover_lambda_scaling():
     fit = analysis.fit_power_law(lam["speed_m_s"], lam["mean_smallest_length_m"], lam["sem_smallest_length_m"],
                                  reference_x=3e-3)
     assert abs(fit.exponent + 0.25) < 3 * fit.exponent_stderr
-    assert fit.exponent_stderr < 0.02
+    # weighted least squares with absolute log errors w = (mean / sem)^2: se(p) = 1 / sqrt(sum w (lx - <lx>_w)^2)
+    w = (lam["mean_smallest_length_m"] / lam["sem_smallest_length_m"]).to_numpy() ** 2
+    lx = np.log(lam["speed_m_s"].to_numpy() / 3e-3)
+    se_p = 1 / math.sqrt(np.sum(w * (lx - np.sum(w * lx) / np.sum(w)) ** 2))
+    assert fit.exponent_stderr == pytest.approx(se_p, rel=1e-7)
+    # and it is what the noise predicts: 10 % over sqrt(20) trials per speed (about 0.0167 in log y)
+    se_expected = 0.1 / math.sqrt(20) / math.sqrt(np.sum((lx - lx.mean()) ** 2))
+    assert fit.exponent_stderr == pytest.approx(se_expected, rel=0.25)
     assert abs(fit.prefactor - 0.03) < 3 * fit.prefactor_stderr
 
     number = analysis.fragment_number_by_speed(table)
@@ -119,10 +138,20 @@ def test_fit_critical_stress_recovers_sigma_c_within_error(material):
     se_theory = err / math.sqrt(np.sum(jac ** 2))
     assert abs(fit.sigma_c - sigma_c) < 2 * fit.stderr
     assert fit.stderr == pytest.approx(se_theory, rel=0.05)
-    assert 0.75 < fit.reduced_chi2 < 1.3
+    # exactly: the same closed forms at the fitted sigma_c, and chi^2 / (n - 1) of its residuals
+    model = theory.critical_curve(twist, material, fit.sigma_c)
+    jac_fit = 4 * fit.sigma_c / ((material.youngs_modulus * material.radius) ** 2 * model)
+    assert fit.stderr == pytest.approx(err / math.sqrt(np.sum(jac_fit ** 2)), rel=1e-7)
+    assert fit.reduced_chi2 == pytest.approx(np.sum(((kappa - model) / err) ** 2) / (twist.size - 1), rel=1e-9)
+    assert 0.75 < fit.reduced_chi2 < 1.3  # 149 degrees of freedom: 1 +- 0.12
     unweighted = analysis.fit_critical_stress(twist, kappa, material)
     assert unweighted.reduced_chi2 is None
     assert abs(unweighted.sigma_c - sigma_c) < 3 * unweighted.stderr
+    # without errors the residual spread s^2 = SSR / (n - 1) takes the place of err
+    model = theory.critical_curve(twist, material, unweighted.sigma_c)
+    jac_fit = 4 * unweighted.sigma_c / ((material.youngs_modulus * material.radius) ** 2 * model)
+    s = math.sqrt(np.sum((kappa - model) ** 2) / (twist.size - 1))
+    assert unweighted.stderr == pytest.approx(s / math.sqrt(np.sum(jac_fit ** 2)), rel=1e-7)
     assert unweighted.stderr == pytest.approx(se_theory, rel=0.2)
 
 

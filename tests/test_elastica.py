@@ -19,21 +19,28 @@ M_VALUES = [1e-6, 0.01, 0.163, 0.5, 0.8, 0.95, 0.999]
 
 @pytest.mark.parametrize("m", [1e-4, 3e-4, 1e-3, 3e-3, 1e-2])
 def test_small_deflection_expansions(m):
-    """d/L = 1 - m - m^2/8 + O(m^3), P L^2/EI = pi^2 (1 + m/2 + 11 m^2/32) + O(m^3), kappa L = 2 pi k (1 + m/4)."""
+    """d/L = 1 - m - m^2/8 + O(m^3), P L^2/EI = pi^2 (1 + m/2 + 11 m^2/32) + O(m^3), kappa L = 2 pi k (1 + m/4)
+    + O(m^2.5), deflection (2 k L / pi)(1 - m/4) + O(m^2), energy (EI pi^2 m / L)(1 + 3 m/8) + O(m^2); each
+    remainder bounded by its next series coefficient (1/16, 2.62, 2 pi 9/64, 5/64, 7/32) with a little room."""
     e = Elastica(L, m)
-    assert abs(e.end_distance_ratio - (1 - m - m ** 2 / 8)) < 0.1 * m ** 3
-    assert abs(e.load_factor - math.pi ** 2 * (1 + m / 2 + 11 * m ** 2 / 32)) < 3.0 * m ** 3
-    assert abs(e.kappa_max * L - 2 * math.pi * math.sqrt(m) * (1 + m / 4)) < 2.0 * m ** 2.5
-    # linear buckling mode y = A sin(pi s / L) with A = 2 k L / pi and energy EI pi^2 m / L
-    assert e.max_deflection == pytest.approx(2 * math.sqrt(m) * L / math.pi, rel=m)
-    assert e.energy(EI) == pytest.approx(EI * math.pi ** 2 * m / L, rel=m)
+    assert abs(e.end_distance_ratio - (1 - m - m ** 2 / 8)) < 0.07 * m ** 3
+    assert abs(e.load_factor - math.pi ** 2 * (1 + m / 2 + 11 * m ** 2 / 32)) < 2.7 * m ** 3
+    assert abs(e.kappa_max * L - 2 * math.pi * math.sqrt(m) * (1 + m / 4)) < 0.95 * m ** 2.5
+    # linear buckling mode y = A sin(pi s / L) with A = 2 k L / pi and energy EI pi^2 m / L, and their
+    # first corrections
+    assert abs(e.max_deflection / (2 * math.sqrt(m) * L / math.pi) - (1 - m / 4)) < 0.1 * m ** 2
+    assert abs(e.energy(EI) / (EI * math.pi ** 2 * m / L) - (1 + 3 * m / 8)) < 0.25 * m ** 2
 
 
 def test_tiny_m_keeps_relative_accuracy():
-    """No cancellation as m -> 0: 1 - d/L ~ m and the energy ~ m, down to m = 1e-300."""
+    """No cancellation as m -> 0: the energy ~ m down to m = 1e-300, and the end distance solver recovers
+    m = g (1 - g/8) from gaps 1 - d/L = g down to 2^-52 (exact in floats at L = 1 m; cancellation would
+    cost a relative eps / g)."""
+    for g in (2.0 ** -20, 2.0 ** -40, 2.0 ** -52):
+        assert 1.0 - (1.0 - g) == g
+        assert solve_end_distance(1.0 - g, 1.0).m == pytest.approx(g * (1 - g / 8), rel=1e-12)
     for m in (1e-300, 1e-100, 1e-20):
         e = Elastica(L, m)
-        assert (1 - e.end_distance_ratio) == pytest.approx(m, rel=1e-12) or e.end_distance_ratio == 1.0
         assert e.energy(EI) == pytest.approx(EI * math.pi ** 2 * m / L, rel=1e-12)
         assert e.load_factor == pytest.approx(math.pi ** 2, rel=1e-12)
 
@@ -66,17 +73,20 @@ def test_solve_end_distance(ratio):
 
 @pytest.mark.parametrize("m", M_VALUES)
 def test_round_trips(m):
+    """The solvers (brentq to 4 eps) invert the closed forms to rounding; m itself only to the
+    conditioning eps / m of d and P near Euler's load (d / L ~ 1 - m, P ~ 1 + m / 2)."""
+    eps = np.finfo(float).eps
     e = Elastica(L, m)
     if e.end_distance > 0:
         back = solve_end_distance(e.end_distance, L)
-        assert back.end_distance == pytest.approx(e.end_distance, rel=1e-10)
-        assert back.m == pytest.approx(m, rel=1e-10)
+        assert back.end_distance == pytest.approx(e.end_distance, rel=1e-13)
+        assert back.m == pytest.approx(m, rel=max(1e-13, 8 * eps / m))
     back = solve_max_curvature(e.kappa_max, L)
-    assert back.kappa_max == pytest.approx(e.kappa_max, rel=1e-10)
-    assert back.m == pytest.approx(m, rel=1e-10)
+    assert back.kappa_max == pytest.approx(e.kappa_max, rel=1e-13)
+    assert back.m == pytest.approx(m, rel=1e-13)
     back = solve_load(e.end_force(EI), EI, L)
-    assert back.end_force(EI) == pytest.approx(e.end_force(EI), rel=1e-10)
-    assert back.m == pytest.approx(m, rel=1e-8)
+    assert back.end_force(EI) == pytest.approx(e.end_force(EI), rel=1e-13)
+    assert back.m == pytest.approx(m, rel=max(1e-13, 16 * eps / m))
 
 
 def test_solver_against_ode():
@@ -166,7 +176,7 @@ def test_energy_against_quadrature(m):
     e = Elastica(L, m)
     numeric, _err = quad(lambda s: 0.5 * EI * e.shape(np.array(s))[3] ** 2, 0, L, epsabs=0, epsrel=1e-13,
                          limit=200)
-    assert e.energy(EI) == pytest.approx(numeric, rel=1e-11)
+    assert e.energy(EI) == pytest.approx(numeric, rel=1e-13)
 
 
 def test_energy_is_work_of_end_load():
@@ -174,7 +184,8 @@ def test_energy_is_work_of_end_load():
     for m in (0.05, 0.4, 0.7):
         a, b = Elastica(L, m * (1 - 1e-6)), Elastica(L, m * (1 + 1e-6))
         du_dd = (b.energy(EI) - a.energy(EI)) / (b.end_distance - a.end_distance)
-        assert du_dd == pytest.approx(-Elastica(L, m).end_force(EI), rel=1e-8)
+        # central difference: truncation ~1e-12, rounding ~eps / 2e-6 = 1e-10
+        assert du_dd == pytest.approx(-Elastica(L, m).end_force(EI), rel=2e-9)
 
 
 def test_shape_accepts_scalars_and_2d():

@@ -1,5 +1,6 @@
 """Files: atomic writing, HDF5 trajectories, tables, VTK PolyData series (rodbreak.io)."""
 
+import dataclasses
 import os
 from types import SimpleNamespace
 
@@ -36,6 +37,20 @@ def dynamics():
 
 def only_files(folder):
     return sorted(p.name for p in folder.iterdir())
+
+
+def assert_same_cascade(loaded, result):
+    """A loaded trajectory holds the in-memory result it was saved from: every history array, the
+    events, the pieces and the fracture parameters, field by field."""
+    for name in HISTORY:
+        original, back = np.asarray(getattr(result, name)), getattr(loaded, name)
+        assert back.dtype == original.dtype and back.shape == original.shape, name
+        np.testing.assert_array_equal(back, original, err_msg=name)  # NaNs on cracks included
+    assert loaded.events == result.events
+    assert loaded.n_fragments == result.n_fragments == len(result.events) + 1
+    assert loaded.final.pieces() == result.final.pieces()
+    np.testing.assert_array_equal(loaded.link_on, result.final.link_on)
+    assert loaded.sigma_c == result.sigma_c and loaded.kappa_c == result.kappa_c and loaded.C == result.C
 
 
 # --- atomic writing --------------------------------------------------------------------
@@ -84,7 +99,7 @@ def test_failing_save_trajectory_does_not_clobber(cascade, tmp_path, monkeypatch
         io.save_trajectory(cascade, target)
     assert target.read_bytes() == before
     assert only_files(tmp_path) == ["run.h5"]
-    assert io.load_trajectory(target).n_fragments == 4
+    assert_same_cascade(io.load_trajectory(target), cascade)  # the first save, intact
 
 
 # --- HDF5 trajectories -----------------------------------------------------------------
@@ -92,26 +107,20 @@ def test_failing_save_trajectory_does_not_clobber(cascade, tmp_path, monkeypatch
 def test_cascade_round_trip_is_exact(cascade, tmp_path):
     path = io.save_trajectory(cascade, tmp_path / "cascade.h5", attrs={"operator": "ada"})
     loaded = io.load_trajectory(path)
-    for name in HISTORY:
-        original, back = np.asarray(getattr(cascade, name)), getattr(loaded, name)
-        assert back.dtype == original.dtype and back.shape == original.shape, name
-        np.testing.assert_array_equal(back, original, err_msg=name)  # NaNs on cracks included
+    assert len(cascade.events) >= 2  # a cascade: several events and pieces to carry over
+    assert_same_cascade(loaded, cascade)
     assert np.isnan(loaded.twist).any()
-    np.testing.assert_array_equal(loaded.link_on, cascade.final.link_on)
     assert loaded.kind == "cascade"
     assert loaded.version == rb.__version__
     assert loaded.seed == 11
     assert loaded.criterion == cascade.criterion == "paper"
-    assert loaded.sigma_c == cascade.sigma_c and loaded.kappa_c == cascade.kappa_c
-    assert loaded.C == cascade.C and loaded.C > 1
     assert loaded.attrs["min_fragment_length"] == 0.036
     assert loaded.attrs["frozen_kinetic_energy"] == cascade.frozen_kinetic_energy
     assert loaded.extra == {"operator": "ada"}
     assert loaded.material == cascade.final.material and loaded.material.name == "spaghetti"
-    assert loaded.settings == cascade.settings
-    assert loaded.events == cascade.events and len(loaded.events) == 3
+    assert loaded.settings == dict(cascade.settings)  # a plain dict on loading, field by field
     assert loaded.event_table["time"].tolist() == [e.time for e in cascade.events]
-    assert loaded.n_fragments == cascade.n_fragments == 4
+    assert loaded.event_table["position"].tolist() == [e.position for e in cascade.events]
     assert loaded.energy_names == rb.dynamics.ENERGY_NAMES
     for which in ("final", "initial"):
         for name in io.ROD_ARRAYS:
@@ -126,8 +135,8 @@ def test_file_layout_names_units_and_parameters(cascade, tmp_path):
     with h5py.File(path, "r") as h5:
         assert h5.attrs["format"] == io.FORMAT
         assert h5["positions"].attrs["units"] == "m" and h5["stress"].attrs["units"] == "Pa"
-        assert h5["events"].dtype.names == ("time", "position", "stress", "critical_stress",
-                                            "piece", "released_energy")
+        # one column per field of a fracture event, in order
+        assert h5["events"].dtype.names == tuple(f.name for f in dataclasses.fields(FractureEvent))
         assert h5["material"].attrs["youngs_modulus"] == 3.8e9
         assert h5["settings"].attrs["end_distance"] == 0.18
         assert isinstance(h5["settings"].attrs["shape_disorder"], float)
@@ -143,14 +152,16 @@ def test_dynamics_round_trip_without_stress(dynamics, tmp_path):
     np.testing.assert_array_equal(loaded.arc_length, dynamics.final.arc_length)
     assert loaded.attrs["dt"] == dynamics.dt and loaded.attrs["n_steps"] == 400
     assert loaded.seed == 5 and loaded.events == [] and loaded.initial is None
-    assert loaded.n_fragments == 1 and loaded.sigma_c is None and loaded.C is None
+    assert loaded.n_fragments == len(dynamics.final.pieces()) == 1  # no fracture in a plain run
+    assert loaded.sigma_c is None and loaded.C is None
+    for name in io.ROD_ARRAYS:
+        np.testing.assert_array_equal(getattr(loaded.final, name), getattr(dynamics.final, name), err_msg=name)
 
 
 def test_loaded_trajectory_saves_again_identically(cascade, tmp_path):
     first = io.load_trajectory(io.save_trajectory(cascade, tmp_path / "a.h5"))
     second = io.load_trajectory(io.save_trajectory(first, tmp_path / "b.h5"))
-    for name in HISTORY:
-        np.testing.assert_array_equal(getattr(second, name), getattr(first, name))
+    assert_same_cascade(second, cascade)
     drop = {"created"}
     assert {k: v for k, v in second.attrs.items() if k not in drop} == \
         {k: v for k, v in first.attrs.items() if k not in drop}
@@ -191,7 +202,12 @@ def fake_result():
     """Five vertices with cracks at links 1 and 3 (arc lengths 0.1 and 0.2), opened at t = 1 and 3."""
     link_on = np.array([True, False, True, False, True, True])
     arc = np.array([0.0, 0.1, 0.1, 0.2, 0.2, 0.3, 0.4])
-    events = [FractureEvent(1.0, 0.2 + 1e-12, 0, 0, 0, 0), FractureEvent(3.0, 0.1, 0, 0, 0, 0)]
+    # events name their crack's link where FractureEvent has that field, else only the position
+    def event(time, position, link):
+        named = {"link": link} if "link" in {f.name for f in dataclasses.fields(FractureEvent)} else {}
+        return FractureEvent(time, position, 0, 0, 0, 0, **named)
+
+    events = [event(1.0, 0.2 + 1e-12, 3), event(3.0, 0.1, 1)]
     return SimpleNamespace(times=np.array([0.0, 1.0, 2.0, 3.0]), arc_length=arc,
                            final=SimpleNamespace(link_on=link_on), events=events)
 
@@ -233,7 +249,12 @@ def test_vtk_series_round_trips_and_splits_pieces(cascade, tmp_path):
     assert len(only_files(tmp_path)) == n_samples + 1  # every .vtp and the .pvd, nothing else
     event_times = np.array([e.time for e in cascade.events])
     stress = cascade.stress
-    for k in (0, 17, 18, 19, n_samples - 1):
+    # the first and last samples and the samples either side of each crack time
+    at = np.searchsorted(cascade.times, event_times)
+    checked = sorted({0, n_samples - 1} | {int(k) for k in np.clip(np.concatenate([at - 1, at, at + 1]),
+                                                                    0, n_samples - 1)})
+    assert len({1 + np.count_nonzero(event_times <= cascade.times[k]) for k in checked}) >= 2  # pieces change
+    for k in checked:
         data = io.read_vtp(entries[k][1])
         assert data["time"] == cascade.times[k]
         np.testing.assert_array_equal(data["points"], cascade.positions[k])
@@ -245,7 +266,7 @@ def test_vtk_series_round_trips_and_splits_pieces(cascade, tmp_path):
         assert len(data["lines"]) == 1 + np.count_nonzero(event_times <= cascade.times[k])
         np.testing.assert_array_equal(data["cell_data"]["piece"], np.arange(len(data["lines"])))
     last = io.read_vtp(entries[-1][1])
-    assert len(last["lines"]) == cascade.n_fragments == 4
+    assert len(last["lines"]) == cascade.n_fragments
     assert [(int(line[0]), int(line[-1])) for line in last["lines"]] == cascade.final.pieces()
 
 

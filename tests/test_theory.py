@@ -95,10 +95,11 @@ def test_binary_onset_twist_closed_form_and_paper_value(material):
     C = 1.5
     tw = theory.binary_onset_twist(material, C=C)
     assert tw == pytest.approx(theory.yield_twist(material) * math.sqrt(C ** 2 - 1) / C, rel=1e-10)
-    degrees = math.degrees(tw)
+    # Eq. 7 line = Eq. 3 ellipse solved by hand from the paper's constants: Tw* = Tw_y sqrt(C^2 - 1) / C
+    tw_yield_by_hand = math.sqrt(2) * 1.9e7 * 0.24 / (3.8e9 / 2.6 * 0.7e-3)
+    assert tw == pytest.approx(tw_yield_by_hand * math.sqrt(1.25) / 1.5, rel=1e-10)
     # paper: binary fracture dominates above ~250 degrees; the ideal-rod line gives 269 degrees
-    assert 250.0 < degrees < 280.0
-    assert degrees == pytest.approx(269.19, abs=0.05)
+    assert 250.0 < math.degrees(tw) < 280.0
     # Eq. 7 line is independent of sigma_c but the onset scales with it
     assert theory.binary_onset_twist(material, sigma_c=2 * 1.9e7) == pytest.approx(2 * tw, rel=1e-9)
 
@@ -112,8 +113,12 @@ def test_front_time_ratio_consistent_and_paper_claim(material):
     assert ratio == pytest.approx(theory.bending_packet_time(material, lam) / theory.twist_front_time(material, lam),
                                   rel=1e-12)
     assert ratio == pytest.approx(0.03 / (2 * math.pi * 0.7e-3) / math.sqrt(2.6), rel=1e-12)
+    # from the paper's definitions: T_b^0 = (lambda^2 / 2 pi r) sqrt(rho / E), T_theta^0 = lambda / sqrt(mu / rho)
+    t_b = 0.03 ** 2 / (2 * math.pi * 0.7e-3) * math.sqrt(1500 / 3.8e9)
+    t_theta = 0.03 / math.sqrt(3.8e9 / 2.6 / 1500)
+    assert theory.bending_packet_time(material, lam) == pytest.approx(t_b, rel=1e-12)
+    assert theory.twist_front_time(material, lam) == pytest.approx(t_theta, rel=1e-12)
     assert ratio > 4.0  # paper: T_b^0 > 4 T_theta^0
-    assert ratio == pytest.approx(4.23, abs=0.01)
 
 
 def test_diffusion_ratio_bound_consistent_and_paper_claim(material):
@@ -128,7 +133,10 @@ def test_diffusion_ratio_bound_consistent_and_paper_claim(material):
         with_b = theory.diffusion_time_ratio_bound(material, lam, ell, material.twist_damping)
         assert with_b == pytest.approx(theory.bending_packet_time(material, lam, ell)
                                        / theory.twist_diffusion_time(material, ell), rel=1e-12)
-    assert theory.diffusion_time_ratio_bound(material, lam, material.length / 2) == pytest.approx(2.69, abs=0.01)
+        # by hand: T_k0^l = (lambda l / 2 pi r) sqrt(rho / E), T_theta^l = pi l^2 / (c_theta L), c_theta = sqrt(mu / rho)
+        by_hand = (lam * ell / (2 * math.pi * 0.7e-3) * math.sqrt(1500 / 3.8e9)
+                   / (math.pi * ell ** 2 / (math.sqrt(3.8e9 / 2.6 / 1500) * 0.24)))
+        assert bound == pytest.approx(by_hand, rel=1e-12)
 
 
 def test_dissipation_time_is_about_twice_bending_time(material):
@@ -139,8 +147,17 @@ def test_dissipation_time_is_about_twice_bending_time(material):
 
 
 def test_time_scales_dict(material):
+    """Each entry against the paper's closed forms from the spaghetti constants (lambda_0 = 3 cm, b = 1.68e4 1/s)."""
     scales = theory.time_scales(material)
-    assert scales["min_fragment_length_m"] == 0.03
+    assert scales["min_fragment_length_m"] == material.min_fragment_length == 0.03
+    c_theta, root = math.sqrt(3.8e9 / 2.6 / 1500), math.sqrt(1500 / 3.8e9)
+    by_hand = {"twist_front_time_s": 0.03 / c_theta,
+               "bending_packet_time_s": 0.03 ** 2 / (2 * math.pi * 0.7e-3) * root,
+               "twist_dissipation_time_s": 0.24 / c_theta,
+               "twist_diffusion_time_half_length_s": 1.68e4 * 0.12 ** 2 / c_theta ** 2,
+               "bending_packet_time_half_length_s": 0.03 * 0.12 / (2 * math.pi * 0.7e-3) * root}
+    for name, value in by_hand.items():
+        assert scales[name] == pytest.approx(value, rel=1e-12), name
     assert scales["front_time_ratio"] == pytest.approx(
         scales["bending_packet_time_s"] / scales["twist_front_time_s"], rel=1e-12)
     assert scales["diffusion_time_ratio_bound_half_length_material_b"] == pytest.approx(
