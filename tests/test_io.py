@@ -10,7 +10,7 @@ import pandas as pd
 import pytest
 
 import rodbreak as rb
-from rodbreak import io
+from rodbreak import history, io
 from rodbreak.cascade import FractureEvent, replay
 from rodbreak.material import ParameterError
 from rodbreak.statics import equilibrium
@@ -94,7 +94,7 @@ def test_failing_save_trajectory_does_not_clobber(cascade, tmp_path, monkeypatch
     def broken(*args, **kwargs):
         raise OSError("disk full half-way")
 
-    monkeypatch.setattr(io, "_write_rod", broken)
+    monkeypatch.setattr(io.hdf5, "_write_rod", broken)
     with pytest.raises(OSError, match="disk full"):
         io.save_trajectory(cascade, target)
     assert target.read_bytes() == before
@@ -213,29 +213,29 @@ def fake_result():
 
 
 def test_open_cracks_follow_event_times():
-    opened = io.open_cracks(fake_result())
+    opened = history.open_cracks(fake_result())
     expected = np.zeros((4, 6), dtype=bool)
     expected[1:, 3] = True   # crack at s = 0.2 opened at t = 1
     expected[3:, 1] = True   # crack at s = 0.1 opened at t = 3
     np.testing.assert_array_equal(opened, expected)
-    assert io.pieces_at(opened[0]) == [(0, 6)]
-    assert io.pieces_at(opened[2]) == [(0, 3), (4, 6)]
-    assert io.pieces_at(opened[3]) == [(0, 1), (2, 3), (4, 6)]
+    assert history.pieces_at(opened[0]) == [(0, 6)]
+    assert history.pieces_at(opened[2]) == [(0, 3), (4, 6)]
+    assert history.pieces_at(opened[3]) == [(0, 1), (2, 3), (4, 6)]
 
 
 def test_cracks_without_events_are_open_from_the_start():
     result = fake_result()
     result.events = []
-    assert io.open_cracks(result)[:, [1, 3]].all()
+    assert history.open_cracks(result)[:, [1, 3]].all()
 
 
 def test_sample_indices():
-    np.testing.assert_array_equal(io.sample_indices(5), np.arange(5))
-    np.testing.assert_array_equal(io.sample_indices(201, 5), [0, 50, 100, 150, 200])
-    np.testing.assert_array_equal(io.sample_indices(5, [4, 0]), [4, 0])
+    np.testing.assert_array_equal(history.sample_indices(5), np.arange(5))
+    np.testing.assert_array_equal(history.sample_indices(201, 5), [0, 50, 100, 150, 200])
+    np.testing.assert_array_equal(history.sample_indices(5, [4, 0]), [4, 0])
     for bad in (0, 6, 2.5, [5], [-1]):
         with pytest.raises(ParameterError, match="frames"):
-            io.sample_indices(5, bad)
+            history.sample_indices(5, bad)
 
 
 # --- VTK -------------------------------------------------------------------------------
@@ -277,7 +277,7 @@ def test_vtk_series_subset_of_frames(dynamics, tmp_path):
     data = io.read_vtp(entries[1][1])
     assert len(data["lines"]) == 1
     np.testing.assert_allclose(data["point_data"][io.VTK_STRESS],
-                               io.history_stress(dynamics)[10], rtol=0, atol=0)
+                               history.history_stress(dynamics)[10], rtol=0, atol=0)
     with pytest.raises(ParameterError, match=".pvd"):
         io.write_vtk_series(dynamics, tmp_path / "run.vtp")
 

@@ -9,7 +9,7 @@ from PIL import Image
 import rodbreak as rb
 from rodbreak import movie, plots, theory
 from rodbreak.cascade import replay
-from rodbreak.io import history_stress, open_cracks
+from rodbreak.history import history_stress, open_cracks
 from rodbreak.material import ParameterError
 from rodbreak.statics import equilibrium
 

@@ -1,0 +1,27 @@
+"""Files: atomic writing, HDF5 trajectories, result tables (CSV / Parquet), VTK PolyData time series.
+
+Every file is written atomically (atomic_path / atomic_write): under a temporary name in the
+target's folder, then os.replace onto the target, so a crash half-way never leaves a truncated
+file nor clobbers an existing one. SI units in every file; units are named in HDF5 'units'
+attributes and in the VTK array names.
+
+The views of a history that files, figures and movies share are in history.py.
+
+Modules: files (atomic writing, strict JSON), hdf5 (trajectories), tables (CSV / Parquet),
+vtk (PolyData time series for ParaView).
+"""
+
+from .files import atomic_path, atomic_write, dump_json, json_ready
+from .hdf5 import (EVENT_DTYPE, EVENT_UNITS, FORMAT, FORMAT_VERSION, HISTORY_UNITS, MATERIAL_UNITS,
+                   RESERVED_ATTRS, RESULT_SCALARS, ROD_ARRAYS, STATIC_UNITS, Trajectory,
+                   load_trajectory, save_trajectory)
+from .tables import TABLE_SUFFIXES, read_table, write_table
+from .vtk import (VTK_ARC_LENGTH, VTK_CURVATURE, VTK_STRESS, VTK_TWIST_DENSITY, read_pvd, read_vtp,
+                  write_pvd, write_vtk_series, write_vtp)
+
+__all__ = ["atomic_path", "atomic_write", "dump_json", "json_ready", "EVENT_DTYPE", "EVENT_UNITS",
+           "FORMAT", "FORMAT_VERSION", "HISTORY_UNITS", "MATERIAL_UNITS", "RESERVED_ATTRS",
+           "RESULT_SCALARS", "ROD_ARRAYS", "STATIC_UNITS", "Trajectory", "load_trajectory",
+           "save_trajectory", "TABLE_SUFFIXES", "read_table", "write_table", "VTK_ARC_LENGTH",
+           "VTK_CURVATURE", "VTK_STRESS", "VTK_TWIST_DENSITY", "read_pvd", "read_vtp", "write_pvd",
+           "write_vtk_series", "write_vtp"]

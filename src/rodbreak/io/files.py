@@ -1,0 +1,96 @@
+"""Atomic writing (a temporary name in the target's folder, fsynced, then os.replace and the folder
+fsynced: a crash never leaves a truncated file nor clobbers an existing one) and strict JSON
+(null for NaN and infinities)."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from contextlib import contextmanager
+from pathlib import Path
+from typing import IO, Iterator
+
+import tempfile
+import numpy as np
+
+from ..material import ParameterError
+
+
+@contextmanager
+def atomic_path(path) -> Iterator[Path]:
+    """Yield a temporary path beside path ('.<name>.rodbreak-partial-*.tmp<suffix>': same suffix);
+    when the block succeeds, fsync it, os.replace it onto path and fsync the folder (where the OS
+    allows: POSIX); delete it otherwise."""
+    target = Path(path)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp_name = tempfile.mkstemp(prefix=f".{target.name}.rodbreak-partial-", suffix=".tmp" + target.suffix,
+                                    dir=target.parent)
+    os.close(fd)
+    tmp = Path(tmp_name)
+    try:
+        yield tmp
+        fd = os.open(tmp, os.O_RDWR)
+        try:
+            os.fsync(fd)  # the data on disk before the name points at it
+        finally:
+            os.close(fd)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
+        os.replace(tmp, target)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    try:  # the rename on disk too; Windows cannot open a folder (nor needs to)
+        fd = os.open(target.parent, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
+@contextmanager
+def atomic_write(path, mode: str = "w", encoding: str | None = "utf-8",
+                 newline: str | None = None) -> Iterator[IO]:
+    """Yield an open file (mode 'w' text or 'wb' binary) that replaces path atomically, fsynced
+    (atomic_path), when the block succeeds."""
+    if mode not in ("w", "wb"):
+        raise ParameterError(f"mode must be 'w' or 'wb', got {mode!r}")
+    with atomic_path(path) as tmp:
+        if mode == "wb":
+            with open(tmp, "wb") as handle:
+                yield handle
+        else:
+            with open(tmp, "w", encoding=encoding, newline=newline) as handle:
+                yield handle
+
+
+def json_ready(value):
+    """A copy of nested dicts/lists/tuples with numpy scalars and arrays as Python values and
+    non-finite floats as None, so that strict JSON (allow_nan=False) can hold it."""
+    if isinstance(value, dict):
+        return {str(k): json_ready(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_ready(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return json_ready(value.tolist())
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, Path):
+        return str(value)
+    return value
+
+
+def dump_json(value, path, indent: int = 2) -> Path:
+    """Write strict JSON (NaN and inf as null) atomically."""
+    with atomic_write(path, "w") as fh:
+        json.dump(json_ready(value), fh, indent=indent, allow_nan=False)
+    return Path(path)
+
