@@ -38,6 +38,8 @@ class Inertia(NamedTuple):
     link_inertia: np.ndarray  # (M-1,) polar moments of the edges [kg m^2]
     frozen_vertex: np.ndarray  # (M,) bool: held still (a frozen fragment)
     frozen_link: np.ndarray    # (M-1,) bool
+    inv_mass: np.ndarray       # (M,) 1 / vertex_mass [1/kg], 0 for a massless vertex
+    inv_inertia: np.ndarray    # (M-1,) 1 / link_inertia, 0 where it moves not (a gap, frozen)
 
 
 class Constants(NamedTuple):
@@ -116,8 +118,12 @@ def geometry(rod) -> Geometry:
 
 def inertia(rod) -> Inertia:
     """The Inertia of a Rod (velocities its own arrays, masses computed)."""
-    return Inertia(rod.velocities, rod.twist_rate, rod.vertex_mass, rod.link_inertia,
-                   rod.frozen_vertex, rod.frozen_link)
+    mass, inertia = rod.vertex_mass, rod.link_inertia
+    inv_mass = np.divide(1.0, mass, out=np.zeros_like(mass), where=mass > 0.0)
+    moving = rod.link_on & ~rod.frozen_link & (inertia > 0.0)
+    inv_inertia = np.divide(1.0, inertia, out=np.zeros_like(inertia), where=moving)
+    return Inertia(rod.velocities, rod.twist_rate, mass, inertia, rod.frozen_vertex,
+                   rod.frozen_link, inv_mass, inv_inertia)
 
 
 def constants(material) -> Constants:

@@ -24,18 +24,13 @@ def cross3(ax, ay, az, bx, by, bz):
 
 @njit(cache=True, fastmath=FAST)
 def transport(ux, uy, uz, ax, ay, az, bx, by, bz):
-    """Parallel transport of u from unit tangent a to unit tangent b (rotation about a x b)."""
-    nx, ny, nz = cross3(ax, ay, az, bx, by, bz)
-    s = math.sqrt(nx * nx + ny * ny + nz * nz)
-    if s < 1e-14:
-        return ux, uy, uz
+    """Parallel transport of u from unit tangent a to unit tangent b (the rotation about a x b):
+    R u = c u + k x u + (k . u) k / (1 + c), k = a x b, c = a . b (no square root)."""
+    kx, ky, kz = cross3(ax, ay, az, bx, by, bz)
     c = ax * bx + ay * by + az * bz
-    nx /= s
-    ny /= s
-    nz /= s
-    wx, wy, wz = cross3(nx, ny, nz, ux, uy, uz)
-    nu = (nx * ux + ny * uy + nz * uz) * (1.0 - c)
-    return (ux * c + wx * s + nx * nu, uy * c + wy * s + ny * nu, uz * c + wz * s + nz * nu)
+    wx, wy, wz = cross3(kx, ky, kz, ux, uy, uz)
+    f = (kx * ux + ky * uy + kz * uz) / (1.0 + c)
+    return c * ux + wx + f * kx, c * uy + wy + f * ky, c * uz + wz + f * kz
 
 
 @njit(cache=True, fastmath=FAST)
@@ -64,7 +59,12 @@ def joint_on(link_on, i):
 
 @njit(cache=True, fastmath=FAST)
 def update_frames(geo):
-    """Recompute tangents (M-1,3) and lengths from x, time-parallel-transport d1, then kb and ref_twist at joints (Geometry, in place)."""
+    """Recompute tangents (M-1,3) and lengths from x, time-parallel-transport d1, then kb and
+    ref_twist at joints (Geometry, in place).
+
+    At a joint, with k = t_{i-1} x t_i and c = t_{i-1} . t_i, kb = 2 k / (1 + c) (the same as
+    2 e_{i-1} x e_i / (|e_{i-1}||e_i| + e_{i-1} . e_i)) and the transport of d1_{i-1} onto t_i is
+    c d1 + k x d1 + (k . d1) kb / 2: one cross product serves both, and no square root."""
     x, link_on, tangent, length, d1, kb, ref_twist = (geo.x, geo.link_on, geo.tangent, geo.length,
                                                       geo.d1, geo.kb, geo.ref_twist)
     n_links = link_on.shape[0]
@@ -75,15 +75,20 @@ def update_frames(geo):
         ey = x[j + 1, 1] - x[j, 1]
         ez = x[j + 1, 2] - x[j, 2]
         ell = math.sqrt(ex * ex + ey * ey + ez * ez)
-        tx, ty, tz = ex / ell, ey / ell, ez / ell
+        inv = 1.0 / ell
+        tx, ty, tz = ex * inv, ey * inv, ez * inv
         ux, uy, uz = transport(d1[j, 0], d1[j, 1], d1[j, 2], tangent[j, 0], tangent[j, 1],
                                tangent[j, 2], tx, ty, tz)
         p = ux * tx + uy * ty + uz * tz
         ux -= p * tx
         uy -= p * ty
         uz -= p * tz
-        un = math.sqrt(ux * ux + uy * uy + uz * uz)
-        d1[j, 0], d1[j, 1], d1[j, 2] = ux / un, uy / un, uz / un
+        u2 = ux * ux + uy * uy + uz * uz
+        if abs(u2 - 1.0) < 1e-8:   # one Newton step for 1 / sqrt(u2) is exact to rounding here
+            scale = 1.5 - 0.5 * u2
+        else:
+            scale = 1.0 / math.sqrt(u2)
+        d1[j, 0], d1[j, 1], d1[j, 2] = ux * scale, uy * scale, uz * scale
         tangent[j, 0], tangent[j, 1], tangent[j, 2] = tx, ty, tz
         length[j] = ell
     for i in range(1, n_links):
@@ -91,20 +96,18 @@ def update_frames(geo):
             kb[i, 0] = kb[i, 1] = kb[i, 2] = 0.0
             ref_twist[i] = 0.0
             continue
-        ax = tangent[i - 1, 0] * length[i - 1]
-        ay = tangent[i - 1, 1] * length[i - 1]
-        az = tangent[i - 1, 2] * length[i - 1]
-        bx = tangent[i, 0] * length[i]
-        by = tangent[i, 1] * length[i]
-        bz = tangent[i, 2] * length[i]
-        cx, cy, cz = cross3(ax, ay, az, bx, by, bz)
-        den = length[i - 1] * length[i] + ax * bx + ay * by + az * bz
-        kb[i, 0], kb[i, 1], kb[i, 2] = 2.0 * cx / den, 2.0 * cy / den, 2.0 * cz / den
-        px, py, pz = transport(d1[i - 1, 0], d1[i - 1, 1], d1[i - 1, 2], tangent[i - 1, 0],
-                               tangent[i - 1, 1], tangent[i - 1, 2], tangent[i, 0],
-                               tangent[i, 1], tangent[i, 2])
-        ang = signed_angle(px, py, pz, d1[i, 0], d1[i, 1], d1[i, 2], tangent[i, 0],
-                           tangent[i, 1], tangent[i, 2])
+        ax, ay, az = tangent[i - 1, 0], tangent[i - 1, 1], tangent[i - 1, 2]
+        bx, by, bz = tangent[i, 0], tangent[i, 1], tangent[i, 2]
+        kx, ky, kz = cross3(ax, ay, az, bx, by, bz)
+        c = ax * bx + ay * by + az * bz
+        g = 2.0 / (1.0 + c)
+        kbx, kby, kbz = g * kx, g * ky, g * kz
+        kb[i, 0], kb[i, 1], kb[i, 2] = kbx, kby, kbz
+        ux, uy, uz = d1[i - 1, 0], d1[i - 1, 1], d1[i - 1, 2]
+        wx, wy, wz = cross3(kx, ky, kz, ux, uy, uz)
+        f = 0.5 * (kx * ux + ky * uy + kz * uz)
+        px, py, pz = c * ux + wx + f * kbx, c * uy + wy + f * kby, c * uz + wz + f * kbz
+        ang = signed_angle(px, py, pz, d1[i, 0], d1[i, 1], d1[i, 2], bx, by, bz)
         ref_twist[i] = wrap_near(ang, ref_twist[i])
 
 

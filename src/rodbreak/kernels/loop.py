@@ -66,27 +66,28 @@ def state_is_bad(geo):
 
 @njit(cache=True, fastmath=FAST)
 def verlet_step(geo, inr, const, bc, op, dt, time_next, force, torque, energy):
-    """One velocity-Verlet step (twist damping split exactly around it); force/torque hold the old values on entry."""
-    x, theta, link_on = geo.x, geo.theta, geo.link_on
-    v, omega, vertex_mass, link_inertia = inr.v, inr.omega, inr.vertex_mass, inr.link_inertia
-    frozen_link = inr.frozen_link
+    """One velocity-Verlet step (twist damping split exactly around it); force/torque hold the old
+    values on entry. Gaps and frozen links have inv_inertia 0 and keep omega = 0."""
+    x, theta = geo.x, geo.theta
+    v, omega, link_inertia = inr.v, inr.omega, inr.link_inertia
+    inv_mass, inv_inertia = inr.inv_mass, inr.inv_inertia
     stage_angle, stage_rate = bc.stage_angle, bc.stage_rate
     decay = math.exp(-const.twist_damping * dt)  # half step of omega' = -2 b omega
     lost = 0.5 * (1.0 - decay * decay)  # fraction of rotational kinetic energy damped per half step
     damped = 0.0  # twice the rotational kinetic energy removed by the damping, before `lost`
+    half = 0.5 * dt
     n = x.shape[0]
     for j in range(theta.shape[0]):
         damped += link_inertia[j] * omega[j] * omega[j]
-        omega[j] *= decay
-        if frozen_link[j] or not link_on[j]:
+        if inv_inertia[j] == 0.0:
             omega[j] = 0.0
         else:
-            omega[j] += 0.5 * dt * torque[j] / link_inertia[j]
+            omega[j] = omega[j] * decay + half * torque[j] * inv_inertia[j]
         theta[j] += dt * omega[j]
     for i in range(n):
-        if vertex_mass[i] > 0.0:
-            for k in range(3):
-                v[i, k] += 0.5 * dt * force[i, k] / vertex_mass[i]
+        w = half * inv_mass[i]
+        for k in range(3):
+            v[i, k] += w * force[i, k]
     apply_constraints(inr, bc)
     for i in range(n):
         for k in range(3):
@@ -98,15 +99,15 @@ def verlet_step(geo, inr, const, bc, op, dt, time_next, force, torque, energy):
     if op.steps.shape[0] > 0:
         cohesive_forces(op, time_next, geo, const.stiffness, force, torque, energy, True)
     for i in range(n):
-        if vertex_mass[i] > 0.0:
-            for k in range(3):
-                v[i, k] += 0.5 * dt * force[i, k] / vertex_mass[i]
+        w = half * inv_mass[i]
+        for k in range(3):
+            v[i, k] += w * force[i, k]
     apply_constraints(inr, bc)
     for j in range(theta.shape[0]):
-        if frozen_link[j] or not link_on[j]:
+        if inv_inertia[j] == 0.0:
             omega[j] = 0.0
         else:
-            omega[j] += 0.5 * dt * torque[j] / link_inertia[j]
+            omega[j] += half * torque[j] * inv_inertia[j]
         damped += link_inertia[j] * omega[j] * omega[j]
         omega[j] *= decay
     energy[E_DISSIPATED] += lost * damped
