@@ -132,35 +132,37 @@ def internal_forces(geo, stiffness, bc, force, torque, energy):
     for i in range(1, n_links):
         if not (link_on[i - 1] and link_on[i]):
             continue
-        la, lb = length[i - 1], length[i]
-        ax, ay, az = tangent[i - 1, 0] * la, tangent[i - 1, 1] * la, tangent[i - 1, 2] * la
-        bx, by, bz = tangent[i, 0] * lb, tangent[i, 1] * lb, tangent[i, 2] * lb
+        inv_a, inv_b = 1.0 / length[i - 1], 1.0 / length[i]
+        tax, tay, taz = tangent[i - 1, 0], tangent[i - 1, 1], tangent[i - 1, 2]
+        tbx, tby, tbz = tangent[i, 0], tangent[i, 1], tangent[i, 2]
         kx, ky, kz = kb[i, 0], kb[i, 1], kb[i, 2]
         k2 = kx * kx + ky * ky + kz * kz
-        vor = rest_length[i - 1] + rest_length[i]
-        den = la * lb + ax * bx + ay * by + az * bz
-        # bending: gradients of EI |kb|^2 / vor with respect to the edges a = e_{i-1}, b = e_i
-        cb = ei / vor
+        inv_vor = 1.0 / (rest_length[i - 1] + rest_length[i])
+        # bending: gradients of EI |kb|^2 / vor with respect to the edges a = e_{i-1}, b = e_i;
+        # with unit tangents (a = |a| t_a, den = |a||b|(1 + t_a . t_b)):
+        # dE/da = 2 cb / (|a|(1 + c)) (2 t_b x kb - |kb|^2 (t_a + t_b)), dE/db likewise with kb x t_a
+        cb = ei * inv_vor
         e_bend += cb * k2
-        g = 2.0 * cb / den
-        bkx, bky, bkz = cross3(bx, by, bz, kx, ky, kz)
-        kax, kay, kaz = cross3(kx, ky, kz, ax, ay, az)
-        ra, rb = lb / la, la / lb
-        gax = g * (2.0 * bkx - k2 * (ra * ax + bx))
-        gay = g * (2.0 * bky - k2 * (ra * ay + by))
-        gaz = g * (2.0 * bkz - k2 * (ra * az + bz))
-        gbx = g * (2.0 * kax - k2 * (rb * bx + ax))
-        gby = g * (2.0 * kay - k2 * (rb * by + ay))
-        gbz = g * (2.0 * kaz - k2 * (rb * bz + az))
+        h = 2.0 * cb / (1.0 + tax * tbx + tay * tby + taz * tbz)
+        bkx, bky, bkz = cross3(tbx, tby, tbz, kx, ky, kz)
+        kax, kay, kaz = cross3(kx, ky, kz, tax, tay, taz)
+        sx, sy, sz = k2 * (tax + tbx), k2 * (tay + tby), k2 * (taz + tbz)
+        ga, gb = h * inv_a, h * inv_b
+        gax = ga * (2.0 * bkx - sx)
+        gay = ga * (2.0 * bky - sy)
+        gaz = ga * (2.0 * bkz - sz)
+        gbx = gb * (2.0 * kax - sx)
+        gby = gb * (2.0 * kay - sy)
+        gbz = gb * (2.0 * kaz - sz)
         # twist: m = theta_i - theta_{i-1} + ref_twist_i, dm/de_{i-1} = kb / (2|a|), dm/de_i = kb / (2|b|)
         m = theta[i] - theta[i - 1] + ref_twist[i]
-        ct = gj / vor
+        ct = gj * inv_vor
         e_twist += ct * m * m
         dedm = 2.0 * ct * m
         torque[i] -= dedm
         torque[i - 1] += dedm
-        wa = dedm / (2.0 * la)
-        wb = dedm / (2.0 * lb)
+        wa = 0.5 * dedm * inv_a
+        wb = 0.5 * dedm * inv_b
         gax += wa * kx
         gay += wa * ky
         gaz += wa * kz
