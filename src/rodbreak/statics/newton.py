@@ -7,6 +7,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from scipy.linalg import LinAlgError, cholesky_banded, eig_banded
 from scipy.linalg.lapack import dgbtrf, dgbtrs
 from scipy import sparse
@@ -172,16 +173,27 @@ def _roundoff_floor(problem: _Problem, band: np.ndarray, state: _State) -> float
     error eps |q_c| (the edges are differences of absolute coordinates, so a vertex is only known
     to about eps L; through the stretch term this is eps EA L / h, through the fourth-difference
     bending stencil eps EI L / h^3, i.e. eps N EA L^2 / EI and eps N^3 in units of EI / L^2)."""
-    n = band.shape[1]
-    dofs = np.empty(n)
+    dofs = np.empty(band.shape[1])
     interleave(state.x, state.theta, dofs)
-    rounding = np.finfo(float).eps * np.abs(dofs)
+    return _band_rounding(band, dofs, problem.fixed, problem.dof_scale)
+
+
+@njit(cache=True)
+def _band_rounding(band, dofs, fixed, scale):
+    """max_r sum_c |H_rc| eps |q_c| / scale_r over the free rows (band layout of kernels.elastic)."""
+    n = band.shape[1]
+    eps = np.finfo(np.float64).eps
     floor = np.zeros(n)
-    for k in range(-BANDWIDTH, BANDWIDTH + 1):
-        lo, hi = max(0, -k), min(n, n - k)          # H[c + k, c] = band[BANDWIDTH + k, c]
-        floor[lo + k:hi + k] += np.abs(band[BANDWIDTH + k, lo:hi]) * rounding[lo:hi]
-    floor[problem.fixed] = 0.0
-    return float(np.max(floor / problem.dof_scale))
+    for c in range(n):
+        rounding = eps * abs(dofs[c])
+        for r in range(max(0, c - BANDWIDTH), min(n, c + BANDWIDTH + 1)):
+            floor[r] += abs(band[BANDWIDTH + r - c, c]) * rounding
+    for f in fixed:
+        floor[f] = 0.0
+    worst = 0.0
+    for r in range(n):
+        worst = max(worst, floor[r] / scale[r])
+    return worst
 
 
 def _step_size(problem: _Problem, step: np.ndarray | None) -> float:

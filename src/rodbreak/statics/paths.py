@@ -24,7 +24,10 @@ from .snap import _snap
 START_GAP = 1e-3
 NEARLY_STRAIGHT = 1.0 - START_GAP
 #: continuation steps of a loading path, and of the search for the fracture end distance
-PATH_STEPS, FRACTURE_PATH_STEPS = 32, 48
+PATH_STEPS, FRACTURE_PATH_STEPS = 32, 24
+#: the fracture end distance is found to this times L: the peak stress of a solve is only known
+#: to about 1e-10 of itself (solver tolerance), below which a root find chases noise
+ROOT_XTOL = 1e-10
 CONTINUATION_MAX_ITER = 50   # Newton iterations from a path's predictor before its branch counts as lost
 
 
@@ -256,21 +259,23 @@ def _refine_fracture(material: Material, twist: float, sigma: float, below: Equi
     known = [above, below]
 
     def excess(d: float) -> float:
-        """Peak stress minus sigma [Pa] at end distance d [m]."""
-        start = min(known, key=lambda eq: abs(eq.end_distance - d))
-        eq = equilibrium(material, d, twist, initial=start, **solve)
+        """Peak stress minus sigma [Pa] at end distance d [m], Newton started from the line in
+        s = sqrt(1 - D / L) through the two solved states nearest to d (one Newton iteration
+        or two instead of four from the nearest state scaled to d)."""
+        near = sorted(known, key=lambda eq: abs(eq.end_distance - d))[:2]
+        eq = equilibrium(material, d, twist, initial=_predictor(near[::-1], d), **solve)
         known.append(eq)
         return eq.peak_stress - sigma
 
     if below.peak_stress == sigma:
         return below
     root = brentq(excess, below.end_distance, above.end_distance,
-                  xtol=1e-12 * material.length, rtol=4 * np.finfo(float).eps, maxiter=100)
+                  xtol=ROOT_XTOL * material.length, rtol=4 * np.finfo(float).eps, maxiter=100)
     for eq in known:
         if eq.end_distance == root:
             return eq
-    start = min(known, key=lambda eq: abs(eq.end_distance - root))
-    return equilibrium(material, root, twist, initial=start, **solve)
+    near = sorted(known, key=lambda eq: abs(eq.end_distance - root))[:2]
+    return equilibrium(material, root, twist, initial=_predictor(near[::-1], root), **solve)
 
 
 def fracture_end_distance(material: Material, sigma_c: float | None = None, twist: float = 0.0,

@@ -107,6 +107,11 @@ class _State:
         return new
 
 
+#: problems kept by _Problem.build, oldest dropped first
+BUILT_PROBLEMS = 8
+_BUILT: dict = {}
+
+
 @dataclass
 class _Problem:
     """The discrete energy at fixed end distance and twist: constants and boundary arrays."""
@@ -124,7 +129,20 @@ class _Problem:
 
     @classmethod
     def build(cls, rod: Rod, boundary: tuple) -> "_Problem":
-        """The problem for a rod (its material, rest lengths) under the given boundary conditions."""
+        """The problem for a rod (its material, rest lengths) under the given boundary conditions;
+        the last few are kept (a loading path solves dozens of equilibria of one problem)."""
+        key = (rod.material, tuple(boundary), rod.rest_lengths.tobytes(), rod.link_on.tobytes())
+        problem = _BUILT.get(key)
+        if problem is None:
+            problem = cls._build(rod, boundary)
+            if len(_BUILT) >= BUILT_PROBLEMS:
+                _BUILT.pop(next(iter(_BUILT)))
+            _BUILT[key] = problem
+        return problem
+
+    @classmethod
+    def _build(cls, rod: Rod, boundary: tuple) -> "_Problem":
+        """A new problem for the rod under the boundary conditions."""
         mat = rod.material
         bc = assemble(rod, boundary)
         ei, length = mat.bending_stiffness, mat.length
