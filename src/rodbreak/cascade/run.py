@@ -297,6 +297,14 @@ class _CascadeRun:
         """The sampled history in the final vertex layout."""
         return _merge(self.segments, self.inserts, self.state.n_vertices)
 
+    def curvature_history(self) -> np.ndarray:
+        """The sampled curvature (S, M) [1/m] in the final vertex layout (history().curvature
+        without the other fields)."""
+        n_final = self.state.n_vertices
+        return np.concatenate([
+            seg.history.curvature[:, _final_index_maps(self.inserts, n_final, seg.n_inserts)[0]]
+            for seg in self.segments])
+
 
 def run_cascade(rod: Rod, boundary, sigma_c, min_fragment_length: float, *,
                 criterion: str = "paper", duration: float = 2e-3, dt: float | None = None,
@@ -390,7 +398,7 @@ def binary_fracture_ratio(run: _CascadeRun) -> tuple[float, float]:
     every = int(np.ceil(n_steps * 7 * state.n_vertices * 8 / C_HISTORY_BYTES))
     probe.sample_every = max(1, min(every, window // 10)) if window > 1 else 1
     probe.run(run.step + n_steps, False, False)
-    curvature = probe.history().curvature
+    curvature = probe.curvature_history()
     ok = fracture_candidates(probe.state, lam, [o.vertex for o in probe.openings])
     if not np.any(ok) or curvature.size == 0:
         return float("nan"), float("nan")
