@@ -22,23 +22,6 @@ from rodbreak import cli
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "examples" / "data"
 
-#: cli.STATE as a freshly imported rodbreak.cli has it (before any --verbose callback ran)
-FRESH_STATE = dict(cli.STATE)
-
-
-def _reset_cli_state() -> None:
-    cli.STATE.clear()
-    cli.STATE.update(FRESH_STATE)
-
-
-@pytest.fixture(autouse=True)
-def fresh_cli_state():
-    """Module-level CLI state (the --verbose flag) as in a new process, before and after each test."""
-    _reset_cli_state()
-    yield
-    _reset_cli_state()
-
-
 @dataclass
 class Ran:
     """What a shell sees of one rodbreak call (the fields of subprocess.CompletedProcess used here)."""
@@ -89,7 +72,6 @@ def rodbreak(capfd):
 
     def call(*args) -> Ran:
         capfd.readouterr()  # drop anything printed before this call
-        _reset_cli_state()  # each call is a new process to the user
         try:
             with _AsInAFreshInterpreter():
                 code = cli.main([str(a) for a in args])
@@ -152,7 +134,12 @@ def test_shape_json_and_figure(run_json, tmp_path):
     from rodbreak.elastica import solve_end_distance
 
     elastica = solve_end_distance(0.18, 0.24)
-    assert shape["kappa_max_per_m"] == pytest.approx(elastica.kappa_max, rel=3e-3)
+    # the README: kappa_max within 0.04 % of the closed-form elastica at 50 elements (2.2e-4
+    # there; 3.6e-5 on the default, finer mesh)
+    assert shape["kappa_max_per_m"] == pytest.approx(elastica.kappa_max, rel=4e-4)
+    coarse = run_json("shape", "--end-distance", "18cm", "--twist", "0deg", "--elements", "50")
+    assert coarse["n_elements"] == 50
+    assert coarse["kappa_max_per_m"] == pytest.approx(elastica.kappa_max, rel=4e-4)
     assert (tmp_path / "shape.png").stat().st_size > 10_000
 
 

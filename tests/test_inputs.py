@@ -27,13 +27,6 @@ FAST_RUN = ("--fracture-model", "paper", "--duration", "1us")  # the paper model
 TIME_LIMIT = 5.0
 
 
-@pytest.fixture(autouse=True)
-def quiet_state():
-    cli.STATE["verbose"] = False
-    yield
-    cli.STATE["verbose"] = False
-
-
 @pytest.fixture
 def watchdog():
     """Kill the test process (with tracebacks) if a call hangs, rather than stalling the run."""
@@ -45,7 +38,6 @@ def watchdog():
 def rodbreak(capfd, *args):
     """(exit code, stdout, stderr, seconds) of `rodbreak args...` run in this process."""
     capfd.readouterr()
-    cli.STATE["verbose"] = False
     start = time.perf_counter()
     try:
         code = cli.main([str(a) for a in args])
@@ -110,6 +102,18 @@ def test_scaled_ratio_reaches_the_settings_and_the_result(capfd):
     plain = rodbreak(capfd, *base, "--poisson-ratio", "0.3")
     assert percent[0] == plain[0] == 0, (percent[2], plain[2])
     assert json.loads(percent[1]) == json.loads(plain[1])
+
+
+def test_one_unit_registry_in_the_package():
+    from pathlib import Path
+
+    import rodbreak
+    from rodbreak import units
+
+    makers = sorted(p.name for p in Path(rodbreak.__file__).parent.rglob("*.py")
+                    if "UnitRegistry(" in p.read_text() or "get_application_registry" in p.read_text())
+    assert makers == ["units.py"]
+    assert units.registry() is units.registry()
 
 
 def test_ratios_and_angles_are_not_confused():

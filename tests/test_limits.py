@@ -13,13 +13,6 @@ from rodbreak import cascade, cli, dynamics, io
 MAT = rb.spaghetti()
 
 
-@pytest.fixture(autouse=True)
-def quiet_state():
-    cli.STATE["verbose"] = False
-    yield
-    cli.STATE["verbose"] = False
-
-
 def test_compiled_loop_in_chunks_gives_the_same_cascade_and_run(monkeypatch):
     eq = rb.equilibrium(MAT, 0.18, 0.0, n_elements=50)
     whole = cascade.run_cascade(eq.rod, eq.boundary, "replay", 0.036, dt=1e-6, fracture_model="paper",

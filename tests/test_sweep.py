@@ -3,6 +3,7 @@
 import json
 import os
 import signal
+import stat
 import subprocess
 import sys
 import time
@@ -30,8 +31,8 @@ run_sweep("sweep_tasks:logged_square", list_points(json.loads(sys.argv[2])), sys
 
 
 def result_files(out_dir: Path) -> set[str]:
-    """Names of the finished points' record files."""
-    return {p.name for p in (out_dir / "results").glob("*.json")}
+    """Names of the finished points' record files (not the temporary files of a write)."""
+    return {p.name for p in (out_dir / "results").glob("*.json") if not p.name.startswith(".")}
 
 
 def log_counts(log_file: Path) -> dict[int, int]:
@@ -236,7 +237,8 @@ def test_sweep_killed_with_sigkill_resumes_computing_each_finished_point_once(tm
     finished_x = {json.loads((out_dir / "results" / name).read_text())["point"]["x"] for name in finished_before}
     assert all(counts[x] == 1 for x in finished_x)                 # finished points never recomputed
     assert set(counts) == set(range(16)) and max(counts.values()) <= 2   # in-flight ones at most once more
-    assert len(result_files(out_dir)) == 16 and not list(out_dir.rglob("*.tmp"))
+    assert len(result_files(out_dir)) == 16 and not list(out_dir.rglob("*.tmp*"))
+    assert not (out_dir / ".sweep.lock").exists()
     assert (resumed["status"] == "ok").all()
     pd.testing.assert_frame_equal(without_wall_time(resumed), without_wall_time(reference))
     pd.testing.assert_frame_equal(pd.read_parquet(out_dir / "results.parquet"), resumed, check_dtype=False)
@@ -310,10 +312,44 @@ def test_resume_recomputes_unreadable_records_and_removes_temporaries(tmp_path):
     broken = tmp_path / "results" / f"{table['key'][1]}.json"
     broken.write_text('{"key": "trunc')
     (tmp_path / "results" / f".{table['key'][2]}.json.rodbreak-partial-123-abcdef12.tmp").write_text("partial")
+    (tmp_path / "results" / f".{table['key'][0]}.json.rodbreak-partial-k2x9a1.tmp.json").write_text("partial")
+    (tmp_path / ".results.csv.rodbreak-partial-q7w3e5.tmp.csv").write_text("partial")
     (tmp_path / "results" / "notes.tmp").write_text("the user's own file")
     again = run_sweep(sweep_tasks.square, points, tmp_path, workers=1, progress=False)
     assert (again["status"] == "ok").all() and json.loads(broken.read_text())["result"]["square"] == 1
-    assert [p.name for p in tmp_path.rglob("*.tmp")] == ["notes.tmp"]
+    assert [p.name for p in tmp_path.rglob("*.tmp*")] == ["notes.tmp"]
+
+
+def test_a_folder_in_use_is_refused_and_no_lock_file_is_left(tmp_path):
+    from rodbreak.sweep import store
+
+    run_sweep(sweep_tasks.square, grid_points(x=[1]), tmp_path, workers=1, progress=False)
+    assert not (tmp_path / ".sweep.lock").exists()
+    with store.exclusive(tmp_path):                      # another run holds the folder
+        with pytest.raises(SweepError, match="in use by another run_sweep"):
+            run_sweep(sweep_tasks.square, grid_points(x=[1]), tmp_path, workers=1, progress=False)
+    with pytest.raises(ZeroDivisionError):               # a run that fails lets go of the folder too
+        with store.exclusive(tmp_path):
+            1 / 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["results", "results.csv", "results.parquet",
+                                                          "sweep.json"]
+    assert run_sweep(sweep_tasks.square, grid_points(x=[1]), tmp_path, workers=1, progress=False)["square"][0] == 1
+
+
+def test_records_manifest_and_table_are_written_fsynced(tmp_path, monkeypatch):
+    synced = []
+    real_fsync = os.fsync
+
+    def fsync(fd):
+        synced.append(os.fstat(fd).st_mode)
+        real_fsync(fd)
+
+    monkeypatch.setattr(os, "fsync", fsync)
+    run_sweep(sweep_tasks.square, grid_points(x=[1, 2]), tmp_path, workers=1, progress=False)
+    files = sum(1 for mode in synced if stat.S_ISREG(mode))
+    folders = sum(1 for mode in synced if stat.S_ISDIR(mode))
+    # 2 records, the manifest, results.csv and .parquet; and their folders where the OS allows
+    assert files == 5 and folders == (5 if os.name == "posix" else 0)
 
 
 def test_bad_arguments_are_parameter_errors(tmp_path):

@@ -8,6 +8,7 @@ would), except the Ctrl-C test, which signals a real `python -m rodbreak sweep`.
 """
 
 import json
+import re
 import signal
 import socket
 import subprocess
@@ -25,21 +26,17 @@ from rodbreak.material import ParameterError
 FAST = '[fixed]\nfracture_model = "paper"\nn_elements = 50\n'
 
 
-@pytest.fixture(autouse=True)
-def quiet_cli():
-    """--verbose off before and after each call, as in a fresh process."""
-    cli.STATE["verbose"] = False
-    yield
-    cli.STATE["verbose"] = False
-
-
 def rodbreak_cli(capfd, *args):
     """(exit code, stdout, stderr lines) of one in-process `rodbreak` call."""
-    cli.STATE["verbose"] = False
     capfd.readouterr()
     code = cli.main([str(a) for a in args])
     out, err = capfd.readouterr()
     return code, out, err.splitlines()
+
+
+def records(out):
+    """The finished points' record files in a sweep folder (not the temporary files of a write)."""
+    return [p for p in (out / "results").glob("*.json") if not p.name.startswith(".")]
 
 
 def write_config(tmp_path, text, name="sweep.toml"):
@@ -82,6 +79,21 @@ def test_bad_config_is_one_line_and_exit_2_before_any_work(capfd, tmp_path, text
     code, out, err = rodbreak_cli(capfd, "sweep", config, "--out", tmp_path / "out", "--workers", "1")
     assert_one_error_line(code, err, "sweep config: ", *fragments)
     assert out == "" and not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("point, fragment", [
+    ({"protocol": "quench"}, "needs a speed"),
+    ({"protocol": "twist", "end_distance": 0.19, "sigma_c": 1e7}, "not both"),
+    ({"protocol": "twist", "end_distance": 0.19, "freeze_fragments": 1}, "freeze_fragments must be true or false"),
+    ({"protocol": "twist", "end_distance": 0.19, "bogus": 1}, "unknown settings ['bogus']"),
+    ({"protocol": "shear"}, "protocol must be one of 'twist', 'quench'"),
+])
+def test_run_point_refuses_what_validate_point_refuses_alike(point, fragment):
+    with pytest.raises(ParameterError, match=re.escape(fragment)) as checked:
+        rodbreak.protocols.validate_point(point)
+    with pytest.raises(ParameterError) as ran:      # before any statics: one parser for both
+        rodbreak.protocols.run_point(point)
+    assert str(ran.value) == str(checked.value)
 
 
 def test_a_billion_point_grid_is_refused_before_it_is_built(capfd, tmp_path):
@@ -165,7 +177,7 @@ def test_failed_points_exit_1_with_a_summary_and_retry_errors_reruns_only_them(c
     assert json.loads(stdout)["errors"] == 1
     table = pd.read_csv(out / "results.csv")                        # the table is still written
     assert list(table["status"]) == ["error", "ok", "ok"]
-    stamps = {p.name: p.stat().st_mtime_ns for p in (out / "results").glob("*.json")}
+    stamps = {p.name: p.stat().st_mtime_ns for p in records(out)}
 
     code, _, err = rodbreak_cli(capfd, "sweep", config, "--out", out, "--workers", "1", "--json")
     assert code == 1 and len(err) == 1 and calls[0.19] == 1       # a plain rerun keeps the error
@@ -178,7 +190,7 @@ def test_failed_points_exit_1_with_a_summary_and_retry_errors_reruns_only_them(c
     table = pd.read_csv(out / "results.csv")
     assert list(table["status"]) == ["ok"] * 3
     failed_key = table["key"][0]
-    assert {p.name: p.stat().st_mtime_ns for p in (out / "results").glob("*.json")
+    assert {p.name: p.stat().st_mtime_ns for p in records(out)
             if p.stem != failed_key} == {n: t for n, t in stamps.items() if n != f"{failed_key}.json"}
 
 
@@ -188,7 +200,7 @@ def test_ctrl_c_in_any_command_is_exit_130_and_one_line(capfd, monkeypatch):
     def interrupted(settings):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(cli, "run_experiment", interrupted)
+    monkeypatch.setattr(cli.experiment, "run_experiment", interrupted)
     code, out, err = rodbreak_cli(capfd, "run", "--end-distance", "18cm")
     assert code == 130 and out == ""
     assert err == ["rodbreak: interrupted; finished work is saved: rerun the same command to resume"]
@@ -203,19 +215,19 @@ def test_sigint_stops_a_sweep_with_exit_130_and_a_rerun_completes_it(capfd, tmp_
                             # a shell's background job ignores SIGINT, and children inherit that
                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.monotonic() + 60
-    while len(list((out / "results").glob("*.json"))) < 3:
+    while len(records(out)) < 3:
         assert proc.poll() is None, proc.communicate()
         assert time.monotonic() < deadline, "no results after 60 s"
         time.sleep(0.02)
     proc.send_signal(signal.SIGINT)
     stdout, stderr = proc.communicate(timeout=20)
     assert proc.returncode == 130, stderr
-    saved = len(list((out / "results").glob("*.json")))
+    saved = len(records(out))
     assert 3 <= saved < n and stdout == ""
     assert stderr.splitlines() == [f"rodbreak: interrupted: {saved} of {n} points are saved in {out}; "
                                    "rerun the same command to resume"]
     assert set(pd.read_csv(out / "results.csv")["status"]) == {"ok", "pending"}
-    stamps = {p.name: p.stat().st_mtime_ns for p in (out / "results").glob("*.json")}
+    stamps = {p.name: p.stat().st_mtime_ns for p in records(out)}
 
     code, stdout, err = rodbreak_cli(capfd, "sweep", config, "--out", out, "--workers", "1", "--json")
     assert code == 0 and err == []

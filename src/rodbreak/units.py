@@ -4,6 +4,9 @@ The one input layer for flags, config values and CSV header units: whatever a us
 becomes a finite SI float or a ParameterError of one line naming the setting. Exponents are
 bounded before pint evaluates anything (pint computes ``9**9**9`` exactly, with Python integers),
 scaled ratios keep their factor ("2 percent" is 0.02), and a plain number for an angle is radians.
+registry() is the package's one pint UnitRegistry; parse_setting converts a setting of any kind
+(a quantity, or one of PLAIN_KINDS), and UserError is the error of a wrong input (a flag, a config
+key or file): one line, exit code 2 at the command line.
 """
 
 from __future__ import annotations
@@ -31,6 +34,9 @@ MAX_PLAIN_RADIANS = 2.0 * math.pi
 #: '0.3 rad' no Poisson ratio, '10 Hz' no angular frequency)
 RADIAN_POWER = {"angle": 1, "frequency": 1, "dimensionless": 0}
 
+#: kinds of setting that are not quantities (no units, no 'start:stop:count' ranges)
+PLAIN_KINDS = ("str", "bool", "int", "elements")
+
 #: the SI unit each kind of setting is converted to, and an example for error messages
 DIMENSIONS = {
     "length": ("m", "18 cm"),
@@ -47,9 +53,13 @@ DIMENSIONS = {
 }
 
 
+class UserError(Exception):
+    """Something the user gave is wrong: shown as one line, exit code 2."""
+
+
 @lru_cache(maxsize=1)
 def registry() -> pint.UnitRegistry:
-    """The shared pint registry (degrees and radians as angles)."""
+    """The package's one pint registry (degrees and radians as angles), made on first use."""
     return pint.UnitRegistry()
 
 
@@ -321,3 +331,34 @@ def parse_range(text: str, kind: str, name: str) -> list[float]:
                                  f"got {shown(parts[2].strip())}")
         return [float(x) for x in np.linspace(start, stop, count)]
     return [parse_quantity(p, kind, name) for p in text.split(",") if p.strip()]
+
+
+def parse_setting(value, kind: str, name: str) -> object:
+    """One setting's value as the Python object the API wants: an SI float for a quantity kind
+    (DIMENSIONS), else by PLAIN_KINDS: str, bool, int, or 'auto' / an element count >= 2.
+    ParameterError or UserError naming name."""
+    if kind in ("str", "bool", "elements"):
+        require_scalar(value, name, "a string" if kind == "str" else "a single value")
+    if kind == "str":
+        return str(value)
+    if kind == "bool":
+        if isinstance(value, bool):
+            return value
+        raise UserError(f"{name} must be true or false, got {shown(value)}")
+    if kind == "elements":
+        return _parse_elements(value, name)
+    if kind == "int":
+        return parse_integer(value, name)
+    return parse_quantity(value, kind, name)
+
+
+def _parse_elements(value, name: str) -> int | str:
+    """'auto' or an element count >= 2 (resolution.parse_elements); UserError naming name."""
+    from .resolution import parse_elements
+
+    try:
+        return parse_elements(value)
+    except ParameterError as exc:
+        raise UserError(f"{name}: {exc}") from None
+    except (ArithmeticError, ValueError, TypeError):  # inf, or an int too long to show
+        raise UserError(f"{name} must be 'auto' or an integer >= 2, got {shown(value)}") from None

@@ -1,0 +1,97 @@
+"""`rodbreak calibrate`: material constants from bench data (CSV files with units in their
+headers), with propagated uncertainties, and measured fracture trials mapped to kappa_c."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from ..material import preset
+from ..units import UserError, parse_quantity
+from .output import emit
+
+Opt = typer.Option
+
+
+def calibrate(
+    calipers: Optional[Path] = Opt(None, help="CSV of caliper diameters ('diameter [mm]')"),
+    weighing: Optional[Path] = Opt(None, help="CSV of weighed samples ('length [cm]', 'mass [g]')"),
+    buckling: Optional[Path] = Opt(None, help="CSV of Euler buckling ('length [cm]', 'mass [g]')"),
+    end_conditions: str = Opt("pinned-pinned", help="buckling ends: pinned-pinned, fixed-free, fixed-fixed, fixed-pinned"),
+    pendulum: Optional[Path] = Opt(None, help="CSV of torsion-pendulum lengths and periods/frequencies"),
+    decay: Optional[Path] = Opt(None, help="CSV of a pendulum decay ('time [s]', 'angle [deg]')"),
+    inertia: Optional[str] = Opt(None, help="pendulum moment of inertia I_0, e.g. '2e-6 kg*m^2'"),
+    inertia_error: Optional[str] = Opt(None, help="its standard error"),
+    decay_length: Optional[str] = Opt(None, help="rod length of the decay run, e.g. '20cm'"),
+    trials: Optional[Path] = Opt(None, help="CSV of fracture trials (twist, end_distance, fragments, speed)"),
+    material: str = Opt("spaghetti", help="preset for the constants not measured"),
+    length: Optional[str] = Opt(None, help="rod length of the experiments (default: the preset's)"),
+    output: Optional[Path] = Opt(None, help="folder for constants.csv and trials_kappa.csv"),
+    as_json: bool = Opt(False, "--json", help="print a machine-readable summary"),
+) -> None:
+    """Material constants from bench data, with propagated uncertainties; trials mapped to kappa_c."""
+    from .. import calibrate as cal
+
+    base = preset(material)
+    rod_length = base.length if length is None else parse_quantity(length, "length", "--length")
+    radius = cal.radius_from_csv(calipers) if calipers else base.radius
+    r_value = float(radius)
+    r_error = radius.stderr if isinstance(radius, cal.Estimate) else 0.0
+    density = cal.density_from_csv(weighing, r_value, r_error) if weighing else base.density
+    youngs = (cal.buckling_from_csv(buckling, r_value, r_error, end_conditions) if buckling
+              else base.youngs_modulus)
+    if (pendulum is not None or decay is not None) and inertia is None:
+        raise UserError("--inertia is required with --pendulum or --decay (e.g. '2e-6 kg*m^2')")
+    i0 = parse_quantity(inertia, "moment_of_inertia", "--inertia") if inertia else None
+    i0_err = parse_quantity(inertia_error, "moment_of_inertia", "--inertia-error") if inertia_error else 0.0
+    moduli = ({"shear_modulus": cal.pendulum_from_csv(pendulum, i0, r_value, i0_err, r_error)}
+              if pendulum else {"poisson_ratio": base.poisson_ratio})
+    damping = (decay_damping(decay, decay_length, i0, float(density), r_value) if decay
+               else base.twist_damping)
+    calibration = cal.calibrate_material(rod_length, radius, density, youngs, twist_damping=damping,
+                                         critical_stress=base.critical_stress,
+                                         min_fragment_length=base.min_fragment_length, **moduli)
+    table = calibration.table()
+    payload = {"constants": {name: {"value": float(row["value"]), "stderr": float(row["stderr"]),
+                                    "unit": row["unit"]} for name, row in table.iterrows()}}
+    mapped = cal.import_trials(trials, calibration.material) if trials else None
+    if mapped is not None:
+        payload["trials"] = mapped.to_dict(orient="records")
+    if output:
+        payload["files"] = write_calibration(table, mapped, output)
+    if as_json:
+        emit(payload, True, "")
+        return
+    from rich.console import Console
+
+    console = Console()
+    for name, est in calibration.estimates.items():
+        console.print(f"{name:>24}: {est}")
+    if mapped is not None:
+        console.print(mapped.to_string(index=False))
+
+
+def decay_damping(decay: Path, decay_length: str | None, inertia: float, density: float,
+                  radius: float) -> float:
+    """The twist damping b [1/s] of a pendulum decay run (CSV) of a rod decay_length long."""
+    from .. import calibrate as cal
+
+    if decay_length is None:
+        raise UserError("--decay-length is required with --decay (e.g. '20cm')")
+    fit = cal.decay_from_csv(decay)
+    return cal.twist_damping_from_pendulum(
+        fit, inertia, density, radius, parse_quantity(decay_length, "length", "--decay-length"))
+
+
+def write_calibration(table, trials, output: Path) -> list[str]:
+    """trials_kappa.csv (if trials) and constants.csv into output; their paths."""
+    from .. import io
+
+    output.mkdir(parents=True, exist_ok=True)
+    files = []
+    if trials is not None:
+        files.append(str(io.write_table(trials, output / "trials_kappa.csv")))
+    files.append(str(io.write_table(table.reset_index(names="constant"), output / "constants.csv")))
+    return files

@@ -1,0 +1,118 @@
+"""The typer app of `rodbreak`, its commands, and main(): the entry point, which turns errors into
+one line on stderr and an exit code.
+
+Errors in what the user gave (a bad value, unit, config key or file) print one line and exit
+with code 2; --verbose (before or after the subcommand) shows the traceback as well; Ctrl-C
+exits with code 130.
+"""
+
+from __future__ import annotations
+
+import sys
+import traceback
+import warnings
+from dataclasses import dataclass
+
+import typer
+
+from ..material import ParameterError
+from ..units import UserError
+from . import bench, convergence, experiment, studies
+
+#: the global flag that shows tracebacks (and usage texts) on errors
+VERBOSE_FLAGS = ("--verbose", "-v")
+
+
+@dataclass(frozen=True)
+class Options:
+    """The global options of one `rodbreak` call, handed to the commands as click's ctx.obj."""
+
+    verbose: bool = False
+
+
+app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+                  help="Simulate and analyse fracture cascades in brittle elastic rods.")
+
+
+@app.callback()
+def _main(ctx: typer.Context,
+          verbose: bool = typer.Option(False, *VERBOSE_FLAGS, help="show details (tracebacks) on errors")) -> None:
+    """rodbreak: twist- and quench-controlled fracture of brittle rods (Heisser et al.)."""
+    if ctx.obj is None:  # the app called directly, not through main()
+        ctx.obj = Options(verbose=verbose)
+
+
+#: the commands, in the order --help lists them
+COMMANDS = (("run", experiment.run), ("shape", experiment.shape), ("calibrate", bench.calibrate),
+            ("sweep", studies.sweep), ("phase-diagram", studies.phase_diagram), ("quench", studies.quench),
+            ("reproduce", studies.reproduce), ("converge", convergence.converge))
+for _name, _command in COMMANDS:
+    app.command(_name)(_command)
+
+
+def global_options(argv: list[str]) -> tuple[Options, list[str]]:
+    """The global options of a command line (--verbose anywhere in it) and the rest of it."""
+    options = Options(verbose=any(arg in VERBOSE_FLAGS for arg in argv))
+    if options.verbose:
+        argv = [arg for arg in argv if arg not in VERBOSE_FLAGS] or ["--help"]
+    return options, argv
+
+
+def _one_line_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    """warnings.showwarning for the command line: the first line of the message on stderr."""
+    typer.echo(f"rodbreak: warning: {str(message).splitlines()[0]}", err=True)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the command line; user errors give one line on stderr and exit code 2."""
+    from ..dynamics import SimulationError
+    from ..statics import StaticsError
+
+    options, argv = global_options(list(sys.argv[1:] if argv is None else argv))
+    try:
+        with warnings.catch_warnings():
+            warnings.showwarning = _one_line_warning
+            code = app(args=argv, standalone_mode=False, obj=options)
+    except (UserError, ParameterError, StaticsError, SimulationError) as exc:
+        return _fail(str(exc), options.verbose)
+    except OSError as exc:
+        return _fail(f"{exc.strerror or exc}: {exc.filename}" if exc.filename else str(exc), options.verbose)
+    except SystemExit as exc:  # typer.Exit inside commands
+        return int(exc.code or 0)
+    except KeyboardInterrupt:  # Ctrl-C outside typer's own handling (e.g. while it starts)
+        return _interrupted()
+    except Exception as exc:  # click's usage errors (typer may vendor click) and the unexpected
+        if hasattr(exc, "format_message") and isinstance(getattr(exc, "exit_code", None), int):
+            if options.verbose and hasattr(exc, "show"):
+                exc.show()  # the usage text as well
+            return _usage_error(exc)
+        if type(exc).__name__ == "Abort":
+            return _interrupted()
+        raise
+    if code == 130:  # typer turns Ctrl-C (KeyboardInterrupt) into Exit(130) and returns its code
+        return _interrupted()
+    return int(code) if isinstance(code, int) else 0
+
+
+def _usage_error(exc) -> int:
+    """A command-line usage error (unknown option, wrong option type) as one line; click's exit code (2)."""
+    context = getattr(exc, "ctx", None)
+    where = (f" in {context.info_name}" if context is not None and context.parent is not None else "")
+    message = " ".join(str(exc.format_message()).split())
+    if message:  # (no arguments at all: the help was printed, nothing to add)
+        typer.echo(f"rodbreak: error{where}: {message}; see --help", err=True)
+    return int(exc.exit_code)
+
+
+def _interrupted() -> int:
+    """Ctrl-C: one line on stderr and exit code 130 (128 + SIGINT)."""
+    typer.echo("rodbreak: interrupted; finished work is saved: rerun the same command to resume", err=True)
+    return 130
+
+
+def _fail(message: str, verbose: bool) -> int:
+    """Print an error line (and, if verbose, the traceback); return exit code 2."""
+    if verbose:
+        traceback.print_exc()
+    typer.echo(f"rodbreak: error: {message.splitlines()[0] if message else 'failed'}", err=True)
+    return 2

@@ -1,0 +1,126 @@
+"""run_sweep: run a task on every point of a sweep not yet finished in its folder, saving each
+record as it finishes, then the table; resumable after Ctrl-C, ``kill -9``, a crash or a lost
+cluster. One run at a time may use a folder (an OS file lock)."""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import os
+from collections.abc import Callable, Iterable, Iterator, Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from ..material import ParameterError
+from . import store
+from .cluster import SCHEDULER_TIMEOUT, check_scheduler, probe_scheduler, run_dask
+from .local import default_workers, run_inline, run_local
+from .points import normalise_points, point_key, task_parameters
+from .tasks import Record, Task, task_path
+
+log = logging.getLogger("rodbreak.sweep")
+
+
+@contextlib.contextmanager
+def _progress(total: int, completed: int, enabled: bool, description: str) -> Iterator[Callable[[str], None]]:
+    """A rich progress bar on stderr (shown only when enabled and on a terminal or in Jupyter); yields advance(status)."""
+    from rich.console import Console
+    from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn,
+                               TimeRemainingColumn)
+    console = Console(stderr=True)
+    show = enabled and (console.is_terminal or console.is_jupyter)
+    errors = 0
+    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                  TimeRemainingColumn(), console=console, disable=not show) as bar:
+        task_id = bar.add_task(description, total=total, completed=completed)
+
+        def advance(status: str) -> None:
+            nonlocal errors
+            errors += status != "ok"
+            label = f"{description} ({errors} error{'s' * (errors != 1)})" if errors else description
+            bar.update(task_id, advance=1, description=label)
+
+        yield advance
+
+
+def _check_options(workers: Any, retries: Any, retry_errors: Any) -> int:
+    """workers (None: the CPUs available), or ParameterError for a bad workers, retries or retry_errors."""
+    if workers is None:
+        workers = default_workers()
+    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
+        raise ParameterError(f"workers must be an integer >= 1 (or None for all CPUs), got {workers!r}")
+    if isinstance(retries, bool) or not isinstance(retries, (int, np.integer)) or retries < 0:
+        raise ParameterError(f"retries must be an integer >= 0, got {retries!r}")
+    if not isinstance(retry_errors, (bool, np.bool_)):
+        raise ParameterError(f"retry_errors must be True or False, got {retry_errors!r}")
+    return int(workers)
+
+
+def _todo(points: list[dict], results_dir: Path, retry_errors: bool) -> tuple[list[tuple[str, dict]], int]:
+    """([(key, task parameters)] of the points to run, how many are finished) from the records."""
+    keys = [point_key(p) for p in points]
+    records = {key: store.read_record(store.record_path(results_dir, key)) for key in keys}
+    finished = {key for key, r in records.items() if r and not (retry_errors and r["status"] == "error")}
+    todo = [(key, task_parameters(p)) for key, p in zip(keys, points) if key not in finished]
+    return todo, len(finished)
+
+
+def run_sweep(task: str | Task, points: Iterable[Mapping] | pd.DataFrame, out_dir: str | os.PathLike, *,
+              workers: int | None = None, scheduler: Any = None, progress: bool = True, retries: int = 0,
+              retry_errors: bool = False) -> pd.DataFrame:
+    """Run task on every point not yet finished in out_dir, saving each result as it finishes; the table.
+
+    task: module-level callable or "package.module:function", called as task(point) -> dict.
+    workers: local processes (default: the CPUs available; 1 runs in this process);
+    scheduler: Dask address, Client or cluster (then workers is unused).
+    retries: further tries of a point whose task raises before it is recorded with status
+    "error". Points running when a local worker process dies are re-run one at a time, each
+    in a process of its own, up to retries + 1 times (on Dask, the scheduler's
+    allowed-failures decides: KilledWorker). retry_errors=True re-runs only the points recorded
+    as errors (the finished ones are kept). A scheduler address must be 'scheme://host:port'
+    and answer within SCHEDULER_TIMEOUT seconds (else SchedulerError, before any point runs).
+    workers=1 runs in this process, so a task that crashes the process ends the sweep there.
+    Returns (and writes to out_dir/results.csv and .parquet) one row per point: index,
+    parameters, results (a result named like a parameter gets the prefix "result_"), key,
+    status ("ok" or "error"), error (the exception's type and message), wall_time [s].
+    """
+    path = task_path(task)
+    scheduler = check_scheduler(scheduler)
+    if isinstance(scheduler, str):  # fail fast, before out_dir is touched, if nothing listens there
+        probe_scheduler(scheduler, SCHEDULER_TIMEOUT)
+    points = normalise_points(points)
+    workers = _check_options(workers, retries, retry_errors)
+    out_dir = Path(out_dir)
+    results_dir = out_dir / store.RESULTS_DIR
+    results_dir.mkdir(parents=True, exist_ok=True)
+    with store.exclusive(out_dir):
+        store.remove_temporaries(out_dir, results_dir)
+        store.write_manifest(out_dir, path, points)
+        todo, n_finished = _todo(points, results_dir, retry_errors)
+        if n_finished:
+            log.info("%s: %d of %d points already done, %d to run", out_dir, n_finished, len(points), len(todo))
+        with _progress(len(points), n_finished, progress, path) as advance:
+
+            def on_record(key: str, params: dict, record: Record) -> None:
+                store.save_record(results_dir, key, params, record)
+                advance(record["status"])
+
+            try:
+                if not todo:
+                    pass
+                elif scheduler is not None:
+                    run_dask(todo, path, scheduler, int(retries), on_record)
+                elif workers == 1:
+                    run_inline(todo, path, int(retries), on_record)
+                else:
+                    run_local(todo, path, workers, int(retries), on_record)
+            except BaseException:  # Ctrl-C, lost cluster, ...: the table so far, then stop
+                with contextlib.suppress(Exception):
+                    store.write_table(out_dir, store.build_table(points, results_dir))
+                raise
+        table = store.build_table(points, results_dir)
+        store.write_table(out_dir, table)
+    return table

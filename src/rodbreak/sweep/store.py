@@ -1,0 +1,208 @@
+"""Storage of a sweep in its folder: the manifest, one record per finished point, the table.
+
+Layout of ``out_dir``:
+
+- ``sweep.json``: the manifest: the task's import path and the point list;
+- ``results/<key>.json``: one record per finished point, written atomically the moment it
+  finishes (key: a hash of the point's canonical JSON);
+- ``results.csv`` and ``results.parquet``: the table, one row per point;
+- ``.sweep.lock`` while a run uses the folder (removed when it ends; the one a killed run
+  leaves holds no lock, and the next run removes it).
+
+Every file is written with rodbreak.io.atomic_write (a temporary name, fsync, os.replace).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import logging
+import math
+import os
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+from filelock import FileLock, Timeout
+
+from ..material import ParameterError
+from .points import point_key
+from .tasks import Record
+
+log = logging.getLogger("rodbreak.sweep")
+
+STATUS_COLUMNS = ("key", "status", "error", "wall_time")
+MANIFEST_NAME = "sweep.json"
+MANIFEST_FORMAT = 1
+RESULTS_DIR = "results"
+TABLE_NAMES = ("results.csv", "results.parquet")
+LOCK_NAME = ".sweep.lock"
+#: the tag in the names of atomic_write's temporary files
+TEMPORARY_TAG = "rodbreak-partial"
+
+
+class SweepError(ParameterError):
+    """out_dir holds a different sweep (other task or points) or is in use by another run."""
+
+
+@contextlib.contextmanager
+def exclusive(out_dir: Path) -> Iterator[None]:
+    """Hold out_dir/.sweep.lock (an OS file lock, freed if the process dies) or raise SweepError at
+    once; the lock file is removed, while still held, when the block ends."""
+    path = Path(out_dir) / LOCK_NAME
+    lock = FileLock(path, timeout=0)
+    try:
+        lock.acquire()
+    except Timeout:
+        raise SweepError(f"out_dir {out_dir} is in use by another run_sweep; wait for it or use another "
+                         "out_dir") from None
+    try:
+        yield
+    finally:
+        with contextlib.suppress(OSError):  # Windows: the lock removes its file itself on release
+            path.unlink()
+        lock.release()
+
+
+def remove_temporaries(*folders: Path) -> None:
+    """Delete the temporary files an interrupted atomic write left in folders."""
+    for folder in folders:
+        for temporary in folder.glob(f".*.{TEMPORARY_TAG}-*.tmp*"):
+            with contextlib.suppress(OSError):
+                temporary.unlink()
+
+
+def record_path(results_dir: Path, key: str) -> Path:
+    """Where the record of the point with key is kept."""
+    return results_dir / f"{key}.json"
+
+
+def read_record(path: Path) -> Record | None:
+    """The finished point's record at path, or None if missing or unreadable."""
+    try:
+        record = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+    if not isinstance(record, dict) or record.get("status") not in ("ok", "error"):
+        return None
+    return record
+
+
+def save_record(results_dir: Path, key: str, params: dict, record: Record) -> None:
+    """Write one finished point's record to results_dir/<key>.json."""
+    record = {"key": key, "point": params, **record, "finished": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
+    _write_bytes(record_path(results_dir, key), json.dumps(record, indent=1).encode())
+
+
+def _write_bytes(path: Path, data: bytes) -> None:
+    """Write bytes to path atomically (rodbreak.io.atomic_write)."""
+    from ..io import atomic_write  # here, not at import: rodbreak.io loads h5py, which workers need not
+
+    with atomic_write(path, "wb") as handle:
+        handle.write(data)
+
+
+def has_records(results_dir: Path) -> bool:
+    """Whether results_dir holds any record file (temporary files aside)."""
+    return any(not p.name.startswith(".") for p in results_dir.glob("*.json"))
+
+
+def read_manifest(out_dir: Path) -> dict:
+    """The manifest out_dir/sweep.json."""
+    manifest_file = Path(out_dir) / MANIFEST_NAME
+    if not manifest_file.exists():
+        raise SweepError(f"out_dir {out_dir} holds no sweep ({MANIFEST_NAME} is missing)")
+    return json.loads(manifest_file.read_text())
+
+
+def write_manifest(out_dir: Path, path: str, points: list[dict]) -> None:
+    """Create or check out_dir/sweep.json: same task, and the same points or a superset (then extend it)."""
+    from .. import __version__
+
+    manifest_file = out_dir / MANIFEST_NAME
+    keys = [point_key(p) for p in points]
+    now = time.strftime("%Y-%m-%dT%H:%M:%S%z")
+    created = now
+    if manifest_file.exists():
+        old = read_manifest(out_dir)
+        if old.get("task") != path:
+            raise SweepError(f"out_dir {out_dir} holds a sweep of task {old.get('task')}, not {path}; use another out_dir")
+        missing = set(old["keys"]) - set(keys)
+        if missing:
+            raise SweepError(f"points differ from {manifest_file}: {len(missing)} of its {len(old['keys'])} points "
+                             f"are not among the {len(keys)} given; pass the same points (any order) or a "
+                             "superset, or use another out_dir")
+        if old["points"] == points:
+            return
+        created = old.get("created", now)
+        log.info("%s: extending the sweep from %d to %d points", out_dir, len(old["keys"]), len(keys))
+    elif has_records(out_dir / RESULTS_DIR):
+        raise SweepError(f"out_dir {out_dir} has results but no {MANIFEST_NAME}; use another out_dir")
+    manifest = {"format": MANIFEST_FORMAT, "task": path, "n_points": len(points), "created": created,
+                "updated": now, "rodbreak": __version__, "keys": keys, "points": points}
+    _write_bytes(manifest_file, json.dumps(manifest, indent=1).encode())
+
+
+def _cell(value: Any) -> Any:
+    """A table cell: lists and dicts as JSON text, everything else as is."""
+    return json.dumps(value) if isinstance(value, (list, dict)) else value
+
+
+def build_table(points: list[dict], results_dir: Path) -> pd.DataFrame:
+    """One row per point: index, parameters, results, key, status, error, wall_time."""
+    parameter_names = list(dict.fromkeys(k for p in points for k in p if k != "index"))
+    reserved = {"index", *parameter_names, *STATUS_COLUMNS}
+    result_names: dict[str, None] = {}
+    rows = []
+    for point in points:
+        key = point_key(point)
+        record = read_record(record_path(results_dir, key))
+        row = {name: _cell(value) for name, value in point.items()}
+        for name, value in ((record or {}).get("result") or {}).items():
+            name = f"result_{name}" if name in reserved else name
+            result_names[name] = None
+            row[name] = _cell(value)
+        row.update(key=key, status=record["status"] if record else "pending",
+                   error=record.get("error") if record else None,
+                   wall_time=record.get("wall_time") if record else None)
+        rows.append(row)
+    columns = ["index", *parameter_names, *result_names, *STATUS_COLUMNS]
+    return pd.DataFrame(rows, columns=columns)
+
+
+def collect_results(out_dir: str | os.PathLike) -> pd.DataFrame:
+    """The table of the sweep in out_dir as it stands (status "pending" for unfinished points)."""
+    out_dir = Path(out_dir)
+    return build_table(read_manifest(out_dir)["points"], out_dir / RESULTS_DIR)
+
+
+def saved_points(out_dir: str | os.PathLike) -> tuple[int, int]:
+    """(points with a saved record, points) of the sweep in out_dir; (0, 0) if it holds none yet."""
+    out_dir = Path(out_dir)
+    try:
+        keys = read_manifest(out_dir)["keys"]
+    except (SweepError, OSError, ValueError, KeyError):
+        return 0, 0
+    return sum(record_path(out_dir / RESULTS_DIR, key).is_file() for key in keys), len(keys)
+
+
+def _parquet_frame(table: pd.DataFrame) -> pd.DataFrame:
+    """The table with mixed-type object columns as text, which parquet can store."""
+    table = table.copy()
+    for name in table.columns[table.dtypes == object]:
+        present = [v for v in table[name] if v is not None and not (isinstance(v, float) and math.isnan(v))]
+        if len({type(v) for v in present}) > 1:
+            table[name] = [None if v is None or (isinstance(v, float) and math.isnan(v)) else str(v)
+                           for v in table[name]]
+    return table
+
+
+def write_table(out_dir: Path, table: pd.DataFrame) -> None:
+    """Write results.csv and results.parquet atomically."""
+    _write_bytes(out_dir / TABLE_NAMES[0], table.to_csv(index=False).encode())
+    buffer = io.BytesIO()
+    _parquet_frame(table).to_parquet(buffer, index=False)
+    _write_bytes(out_dir / TABLE_NAMES[1], buffer.getvalue())
