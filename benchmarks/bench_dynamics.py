@@ -1,6 +1,11 @@
 """Speed of the compiled time loop: per-step cost vs N, a 2000-step run, first-run compile time.
 
     python benchmarks/bench_dynamics.py [--json] [--repeats 7]
+
+pyelastica_ratio (where PyElastica is installed, the `bench` extra): wall time of 2 ms of a
+50-element spaghetti rod, both ends fixed and set bending and twisting, in PyElastica 1.0
+(position Verlet at dt = 0.62 us, the largest step it runs stably) over the same 2 ms in rodbreak
+(run_2000_steps_s: dt = 1 us), measured in the same run.
 """
 
 from __future__ import annotations
@@ -63,6 +68,43 @@ def time_run(n_elements: int, n_steps: int, repeats: int) -> tuple[float, float]
     return float(np.median(times)), dt
 
 
+def pyelastica_2ms(repeats: int) -> float | None:
+    """Median wall time [s] of 2 ms of the 50-element rod in PyElastica (None if not installed)."""
+    try:
+        import elastica as ea
+    except ImportError:
+        return None
+    import rodbreak as rb
+
+    mat, dt, duration = rb.spaghetti(), 0.62e-6, 2e-3
+
+    class Simulator(ea.BaseSystemCollection, ea.Constraints, ea.Damping):
+        """Rods, their constraints and damping."""
+
+    def one_run(steps: int) -> float:
+        sim = Simulator()
+        rod = ea.CosseratRod.straight_rod(50, np.zeros(3), np.array([1.0, 0.0, 0.0]),
+                                          np.array([0.0, 0.0, 1.0]), mat.length, mat.radius,
+                                          mat.density, youngs_modulus=mat.youngs_modulus,
+                                          shear_modulus=mat.shear_modulus)
+        rod.velocity_collection[1] = 0.5 * np.sin(np.pi * np.linspace(0.0, 1.0, 51))
+        rod.omega_collection[2] = 50.0
+        sim.append(rod)
+        sim.constrain(rod).using(ea.FixedConstraint, constrained_position_idx=(0, -1),
+                                 constrained_director_idx=(0, -1))
+        sim.dampen(rod).using(ea.AnalyticalLinearDamper, damping_constant=1e-3, time_step=dt)
+        sim.finalize()
+        t0 = time.perf_counter()
+        ea.integrate(ea.PositionVerlet(), sim, steps * dt, steps, progress_bar=False)
+        wall = time.perf_counter() - t0
+        if not np.all(np.isfinite(rod.position_collection)):
+            raise RuntimeError("the PyElastica run blew up")
+        return wall
+
+    one_run(10)  # compile
+    return float(np.median([one_run(int(round(duration / dt))) for _ in range(repeats)]))
+
+
 def first_run(cache_dir: str) -> float:
     """Wall time [s] of a fresh process's import plus first 2000-step run, with this numba cache."""
     env = dict(os.environ, NUMBA_CACHE_DIR=cache_dir)
@@ -88,6 +130,10 @@ def main() -> None:
         warm = first_run(cache)
     report = {"us_per_step": us_per_step, "dt_s": dts, "run_2000_steps_s": run_2000,
               "first_run_cold_s": cold, "first_run_warm_s": warm}
+    elastica = pyelastica_2ms(min(args.repeats, 3))
+    if elastica is not None:
+        report["pyelastica_2ms_s"] = elastica
+        report["pyelastica_ratio"] = elastica / run_2000
     if args.json:
         print(json.dumps(report))
     else:
