@@ -6,6 +6,7 @@ import pytest
 import rodbreak as rb
 from rodbreak import cascade
 from rodbreak.dynamics import elastic_state
+from rodbreak.resolution import ResolutionWarning
 from rodbreak.statics import equilibrium
 
 MAT = rb.spaghetti()
@@ -197,10 +198,12 @@ def test_shape_imperfection_is_smooth_normal_and_the_same_on_every_mesh():
 def test_every_event_names_the_gap_link_its_crack_became():
     # the link index, not a match by arc length: each crack is one gap of the final layout, at
     # the event's position, and the gaps are exactly the events' links
+    with pytest.warns(ResolutionWarning):  # 200 elements: coarse, and quick
+        coarse = cascade.replay(MAT, 0.18, 0.0, min_fragment_length=0.02, n_elements=200,
+                                measure_C=False)
     for result in (cascade.replay(MAT, 0.18, 0.0, min_fragment_length=LAM, fracture_model="paper",
                                   n_elements=50, strength_disorder=0.03, seed=3, measure_C=False),
-                   cascade.replay(MAT, 0.18, 0.0, min_fragment_length=0.02, n_elements=200,
-                                  measure_C=False)):
+                   coarse):
         links = np.array([e.link for e in result.events])
         gaps = np.flatnonzero(~result.final.link_on)
         assert sorted(links.tolist()) == gaps.tolist()
