@@ -145,20 +145,21 @@ def test_shape_json_and_figure(run_json, tmp_path):
 
 def test_sweep_resumes_and_phase_diagram_and_quench(run_json, tmp_path):
     config = tmp_path / "sweep.toml"
+    # the machinery (resume, tables, figures) with the paper's model and mesh: fast; the converged
+    # model's physics is tested in test_cascade and test_experiments
     config.write_text('protocol = "twist"\n[grid]\ntwist = "0deg:300deg:3"\nend_distance = ["19cm", "22.5cm"]\n'
-                      '[fixed]\nmin_fragment_length = "3cm"\n')
+                      '[fixed]\nmin_fragment_length = "3cm"\nfracture_model = "paper"\n')
     first = run_json("sweep", config, "--out", tmp_path / "sweep", "--workers", "2")
     assert first["points"] == 6 and first["errors"] == 0
     stamp = (tmp_path / "sweep" / "results.csv").read_text()
     second = run_json("sweep", config, "--out", tmp_path / "sweep", "--workers", "1")
     assert second == first and (tmp_path / "sweep" / "results.csv").read_text().count("\n") == stamp.count("\n")
     phase = run_json("phase-diagram", "--out", tmp_path / "pd", "--twist", "0deg,320deg",
-                     "--end-distance", "19cm,23cm", "--workers", "2")
+                     "--end-distance", "19cm,23cm", "--workers", "1", "--fracture-model", "paper")
     assert phase["points"] == 4 and 1.3 < phase["C"] < 1.7
     assert (tmp_path / "pd" / "phase_diagram.png").exists() and (tmp_path / "pd" / "phase_diagram.pdf").exists()
-    # the quench sweep's machinery with the paper's model and mesh (fast)
     quench = run_json("quench", "--out", tmp_path / "q", "--speeds", "1mm/s,30mm/s,0.5m/s",
-                      "--samples", "1", "--workers", "2", "--fracture-model", "paper")
+                      "--samples", "1", "--workers", "1", "--fracture-model", "paper")
     assert quench["length_exponent"] == pytest.approx(-0.25, abs=0.05)
     assert quench["number_exponent"] > 0
 

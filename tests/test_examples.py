@@ -10,7 +10,6 @@ EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 
 @pytest.mark.parametrize("script, expect", [
-    ("quickstart.py", "twist 300 deg"),
     pytest.param("quench.py", "v =  500.0 mm/s", marks=pytest.mark.slow),
     ("calibrate_bench.py", "youngs_modulus"),
     # a sweep on worker processes, like test_experiments' phase diagram: slow set only
@@ -26,6 +25,7 @@ def test_example_runs(tmp_path, script, expect):
 def test_quickstart_shows_feynman_and_binary_fracture(tmp_path):
     out = subprocess.run([sys.executable, str(EXAMPLES / "quickstart.py")], capture_output=True,
                          text=True, cwd=tmp_path, timeout=600)
+    assert out.returncode == 0, out.stderr
     lines = {line.split(":")[0]: line for line in out.stdout.splitlines() if line.startswith("twist")}
     assert "into 2 pieces" in lines["twist 300 deg"]
     assert "into 2 pieces" not in lines["twist   0 deg"]

@@ -6,24 +6,22 @@ import pytest
 import rodbreak as rb
 from rodbreak import theory
 from rodbreak.elastica import solve_end_distance
-from rodbreak.protocols import Quench, Release, TwistThenBend, run_point
+from rodbreak.protocols import Quench, Release, run_point
 from rodbreak.theory import quench_fragment_length
 
 MAT = rb.spaghetti()
 
 
 def test_twist_then_bend_predicts_feynman_and_binary_fracture():
-    weak = TwistThenBend(MAT, twist=0.0, min_fragment_length=0.036).run()
-    strong = TwistThenBend(MAT, twist=np.radians(300), min_fragment_length=0.036).run()
+    weak = rb.predict(MAT, 0.0, min_fragment_length=0.036)
+    strong = rb.predict(MAT, np.radians(300), min_fragment_length=0.036)
     assert weak.n_fragments > 2
     assert strong.n_fragments == 2
+    assert weak.settings["protocol"] == strong.settings["protocol"] == "twist"
     # predicting with sigma_c is replaying the end distance at which sigma_c is reached
-    replayed = TwistThenBend(MAT, twist=0.0, end_distance=weak.settings["end_distance"],
-                             min_fragment_length=0.036).run()
+    replayed = rb.replay(MAT, weak.settings["end_distance"], 0.0, min_fragment_length=0.036)
     assert replayed.n_fragments == weak.n_fragments
     np.testing.assert_allclose(replayed.sigma_c, MAT.critical_stress, rtol=1e-8)
-    with pytest.raises(rb.ParameterError, match="not both"):
-        TwistThenBend(MAT, end_distance=0.2, critical_stress=2e7).run()
 
 
 @pytest.fixture(scope="module")
@@ -68,8 +66,8 @@ def test_release_at_the_curvature_maximum_is_the_cascade_building_block():
     t_arrive = theory.bending_packet_time(MAT, lam, MAT.length / 2)
     ratio = release.max_curvature_ratio(exclusion=lam, until=t_arrive)
     # the paper's instantaneous cut at the release's mesh and step: simulate() and the cascade agree
-    cascade_C = TwistThenBend(MAT, end_distance=0.18, min_fragment_length=lam, n_elements=50,
-                              fracture_model="paper").run().C
+    cascade_C = rb.replay(MAT, 0.18, min_fragment_length=lam, n_elements=50,
+                          fracture_model="paper").C
     assert ratio == pytest.approx(cascade_C, rel=1e-6)
     # Audoly and Neukirch: curvature grows beyond its value before the release; the paper's model
     # gives the paper's C = 1.5 (to one decimal place, as the paper states it)

@@ -11,7 +11,7 @@ from .boundary import Clamped, Hinged, Pinned, Free
 from .dynamics import simulate, SimulationError, DynamicsResult, stable_time_step
 from .statics import equilibrium, loading_path, fracture_end_distance, StaticsError, Equilibrium
 from .cascade import replay, predict, run_cascade, CascadeResult, FractureEvent
-from .protocols import TwistThenBend, Quench, Release, run_point
+from .protocols import Quench, Release, run_point
 
 __version__ = "0.1.0"
 
@@ -19,4 +19,4 @@ __all__ = ["Material", "ParameterError", "spaghetti", "preset", "Rod", "Clamped"
            "Pinned", "Free", "simulate", "SimulationError", "DynamicsResult", "stable_time_step",
            "equilibrium", "loading_path", "fracture_end_distance", "StaticsError", "Equilibrium",
            "replay", "predict", "run_cascade", "CascadeResult", "FractureEvent",
-           "TwistThenBend", "Quench", "Release", "run_point", "__version__"]
+           "Quench", "Release", "run_point", "__version__"]

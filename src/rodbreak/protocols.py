@@ -1,7 +1,7 @@
-"""The experiments as plain objects: twist-then-bend, quench, and the sudden release of a bent rod.
-
-Each protocol is a frozen dataclass of its settings with a run() method; `run_point` turns a
-flat dict of settings into a flat dict of results, the unit of work of a sweep.
+"""The experiments beyond a single twist-then-bend trial (cascade.replay, cascade.predict): the
+quench and the sudden release of a bent rod, each a frozen dataclass of its settings with a run()
+method; and the sweep's unit of work, `run_point`, which turns a flat dict of settings (protocol
+'twist' or 'quench') into a flat dict of results through one parser, `point_spec`.
 """
 
 from __future__ import annotations
@@ -21,38 +21,6 @@ from .theory import (REFERENCE_FRAGMENT_LENGTH, REFERENCE_SPEED, kinetic_to_bend
                      quench_fragment_length)
 from .statics import (end_distance_derivative, equilibrium, fracture_end_distance,
                       loaded_equilibrium)
-
-
-@dataclass(frozen=True)
-class TwistThenBend:
-    """Twist the rod by `twist` [rad] on its rotary stages, bend it quasi-statically until the first
-    fracture, then the cascade. Either replay a measured end_distance [m] at fracture (the rod is
-    taken to break there: sigma_c = its peak stress) or predict with critical_stress [Pa]
-    (default: the material's). min_fragment_length [m] defaults to the material's lambda;
-    n_elements ("auto": converged, resolution.resolve) and the fracture model ("dynamic" or
-    "paper", see fracture.py) as in cascade.predict; cascade holds run_cascade's options."""
-
-    material: Material
-    twist: float = 0.0
-    end_distance: float | None = None
-    critical_stress: float | None = None
-    min_fragment_length: float | None = None
-    n_elements: int | str = "auto"
-    criterion: str = "paper"
-    fracture_model: str | FractureModel | None = None
-    cascade: dict = field(default_factory=dict)
-
-    def run(self) -> CascadeResult:
-        """The first fracture from statics, then the dynamic cascade (cascade.replay or predict)."""
-        if self.end_distance is not None and self.critical_stress is not None:
-            raise ParameterError("give end_distance (replay) or critical_stress (predict), not both")
-        common = dict(min_fragment_length=self.min_fragment_length, n_elements=self.n_elements,
-                      criterion=self.criterion, fracture_model=self.fracture_model, **self.cascade)
-        if self.end_distance is not None:
-            result = replay(self.material, self.end_distance, self.twist, **common)
-        else:
-            result = predict(self.material, self.twist, critical_stress=self.critical_stress, **common)
-        return replace(result, settings=replace(result.settings, protocol="twist"))
 
 
 @dataclass(frozen=True)
@@ -202,16 +170,24 @@ PROTOCOLS = ("twist", "quench")
 
 @dataclass(frozen=True)
 class PointSpec:
-    """A sweep point's settings, parsed and checked: the protocol's class, its material and the
-    other keyword arguments of that class."""
+    """A sweep point's settings, parsed and checked: its protocol ('twist': cascade.replay of an
+    end_distance or cascade.predict with critical_stress; 'quench': Quench), its material and the
+    other keyword arguments."""
 
-    protocol: type
+    protocol: str
     material: Material
     settings: dict
 
-    def experiment(self) -> TwistThenBend | Quench:
-        """The protocol object of the point, ready to run()."""
-        return self.protocol(self.material, **self.settings)
+    def run(self) -> CascadeResult:
+        """The point's experiment."""
+        settings = dict(self.settings)
+        if self.protocol == "quench":
+            return Quench(self.material, **settings).run()
+        options = settings.pop("cascade")
+        end_distance, critical_stress = settings.pop("end_distance"), settings.pop("critical_stress")
+        if end_distance is not None:
+            return replay(self.material, end_distance, **settings, **options)
+        return predict(self.material, critical_stress=critical_stress, **settings, **options)
 
 
 def point_spec(params: dict) -> PointSpec:
@@ -236,17 +212,15 @@ def point_spec(params: dict) -> PointSpec:
     criterion_code(criterion)
     twist = check_twist(params.pop("twist", 0.0))
     if protocol == "twist":
-        cls = TwistThenBend
         settings, lam, sigma = _twist_settings(params, material)
     else:
-        cls = Quench
         settings, lam, sigma = _quench_settings(params, material)
     if sigma is not None:
         check_twist_below_yield(material, twist, sigma, criterion)
     check_run_size(resolve(material, lam, n_elements, cascade.get("dt"), model, warn=False), cascade)
     if params:
         raise ParameterError(f"unknown settings {sorted(params)}; valid: {', '.join(POINT_KINDS)}")
-    return PointSpec(cls, material, {**settings, "twist": twist, "n_elements": n_elements,
+    return PointSpec(protocol, material, {**settings, "twist": twist, "n_elements": n_elements,
                                      "criterion": criterion, "fracture_model": model, "cascade": cascade})
 
 
@@ -267,7 +241,7 @@ def _cascade_options(params: dict) -> dict:
 
 
 def _twist_settings(params: dict, material: Material) -> tuple[dict, float, float | None]:
-    """(TwistThenBend's end_distance and critical_stress, lambda [m], sigma_c [Pa] or None) from
+    """(replay's end_distance or predict's critical_stress, lambda [m], sigma_c [Pa] or None) from
     params (taken out of it): replay an end_distance or predict with sigma_c, not both."""
     from .statics import check_end_distance
 
@@ -308,7 +282,7 @@ def run_point(params: dict) -> dict:
     """One experiment from flat settings (SI, see point_spec): protocol 'twist' (twist,
     end_distance or sigma_c) or 'quench' (speed, twist, ...), material preset name plus any of
     MATERIAL_KEYS, cascade options, seed. Returns flat results (JSON-able)."""
-    result = point_spec(params).experiment().run()
+    result = point_spec(params).run()
     lengths = result.fragment_lengths
     return {"n_fragments": result.n_fragments,
             "smallest_fragment_m": float(lengths.min()),
@@ -335,5 +309,5 @@ def validate_point(params: dict) -> None:
         raise ParameterError(f"bad setting: {exc}") from None
 
 
-__all__ = ["TwistThenBend", "Quench", "Release", "ReleaseResult", "run_point", "validate_point",
+__all__ = ["Quench", "Release", "ReleaseResult", "run_point", "validate_point",
            "point_spec", "PointSpec", "POINT_KINDS", "PROTOCOLS"]

@@ -105,7 +105,7 @@ def replay(material, end_distance: float, twist: float = 0.0, *,
     result = run_cascade(eq.rod, eq.boundary, "replay", lam, criterion=criterion, dt=res.dt,
                          fracture_model=fracture_model, **options)
     return replace(result, settings=replace(
-        result.settings, end_distance=eq.end_distance, twist=twist, mode="replay", **shape,
+        result.settings, end_distance=eq.end_distance, twist=twist, mode="replay", protocol="twist", **shape,
         converged_n_elements=res.auto_n_elements))
 
 
@@ -127,6 +127,6 @@ def predict(material, twist: float = 0.0, *, critical_stress: float | None = Non
     result = run_cascade(eq.rod, eq.boundary, "replay", lam, criterion=criterion, dt=res.dt,
                          fracture_model=fracture_model, **options)
     return replace(result, settings=replace(
-        result.settings, end_distance=end_distance, twist=twist, mode="predict", **shape,
+        result.settings, end_distance=end_distance, twist=twist, mode="predict", protocol="twist", **shape,
         converged_n_elements=res.auto_n_elements))
 

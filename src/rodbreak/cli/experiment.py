@@ -72,7 +72,7 @@ def note_relaxed_shape(summary: dict) -> None:
 
 def run_experiment(settings: dict):
     """The cascade of the settings' experiment (replay if end-distance is set, else predict)."""
-    from ..protocols import TwistThenBend
+    from ..cascade import predict, replay
 
     mat = material_from(settings)
     options = {"duration": settings["duration"], "dt": settings["dt"],
@@ -80,13 +80,12 @@ def run_experiment(settings: dict):
                "strength_disorder": settings["strength-disorder"],
                "shape_disorder": settings["shape-disorder"],
                "freeze_fragments": not settings["free-fragments"]}
-    replay = settings["end-distance"] is not None
-    experiment = TwistThenBend(mat, twist=settings["twist"], end_distance=settings["end-distance"],
-                               critical_stress=None if replay else settings["critical-stress"],
-                               min_fragment_length=settings["min-fragment-length"],
-                               n_elements=settings["elements"], criterion=settings["criterion"],
-                               fracture_model=model_from(settings), cascade=options)
-    return experiment.run()
+    common = dict(min_fragment_length=settings["min-fragment-length"],
+                  n_elements=settings["elements"], criterion=settings["criterion"],
+                  fracture_model=model_from(settings), **options)
+    if settings["end-distance"] is not None:
+        return replay(mat, settings["end-distance"], settings["twist"], **common)
+    return predict(mat, settings["twist"], critical_stress=settings["critical-stress"], **common)
 
 
 def write_run_outputs(result, settings: dict, folder: Path, movie: bool) -> list[str]:
