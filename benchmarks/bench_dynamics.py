@@ -16,6 +16,8 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import argparse  # noqa: E402
+import contextlib  # noqa: E402
+import io  # noqa: E402
 import json  # noqa: E402
 import subprocess  # noqa: E402
 import sys  # noqa: E402
@@ -94,9 +96,10 @@ def pyelastica_2ms(repeats: int) -> float | None:
                                  constrained_director_idx=(0, -1))
         sim.dampen(rod).using(ea.AnalyticalLinearDamper, damping_constant=1e-3, time_step=dt)
         sim.finalize()
-        t0 = time.perf_counter()
-        ea.integrate(ea.PositionVerlet(), sim, steps * dt, steps, progress_bar=False)
-        wall = time.perf_counter() - t0
+        with contextlib.redirect_stdout(io.StringIO()):   # it prints the final time
+            t0 = time.perf_counter()
+            ea.integrate(ea.PositionVerlet(), sim, steps * dt, steps, progress_bar=False)
+            wall = time.perf_counter() - t0
         if not np.all(np.isfinite(rod.position_collection)):
             raise RuntimeError("the PyElastica run blew up")
         return wall
