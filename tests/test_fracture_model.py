@@ -139,8 +139,8 @@ def test_a_pulse_shorter_than_the_incubation_time_does_not_break():
     ring_sum = ring.sum(axis=1)
     info = np.array([0, -1], dtype=np.int64)
     inv = np.full(5, 1 / 1.9e7 ** 2)
-    geo = kernels.Geometry(np.zeros((5, 3)), theta, np.zeros((4, 3)), np.zeros((4, 3)), rest.copy(),
-                           kb, ref, np.ones(4, dtype=np.bool_), rest)
+    geo = kernels.frames_of(np.zeros((5, 3)), theta, np.zeros((4, 3)), np.zeros((4, 3)), rest.copy(),
+                            kb, ref, np.ones(4, dtype=np.bool_), rest)
     instantaneous = kernels.fracture_rule(candidate, inv, 0, MAT, np.zeros((5, 1)), np.zeros(5),
                                           np.array([0, -1], dtype=np.int64))
     averaged = kernels.fracture_rule(candidate, inv, 0, MAT, ring, ring_sum, info)

@@ -13,7 +13,7 @@ loop (the time loop).
 """
 
 from .arrays import (Boundary, Clock, Constants, FractureRule, Geometry, HistoryBuffers, Inertia,
-                     Openings, boundary, clock, constants, fracture_rule, geometry,
+                     Openings, boundary, clock, constants, fracture_rule, frames_of, geometry,
                      history_buffers, inertia, no_fracture, no_openings, openings, stages_only,
                      tail)
 from .elastic import (BANDWIDTH, DOF_PER_VERTEX, add_joint_moment, assemble_hessian, deinterleave,

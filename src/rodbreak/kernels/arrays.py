@@ -27,6 +27,8 @@ class Geometry(NamedTuple):
     ref_twist: np.ndarray    # (M,) reference twist at the joints [rad]
     link_on: np.ndarray      # (M-1,) bool: the link is a material edge (False: a crack's gap)
     rest_length: np.ndarray  # (M-1,) rest lengths [m]
+    ref_cos: np.ndarray      # (M,) cos(ref_twist), kept with it by update_frames
+    ref_sin: np.ndarray      # (M,) sin(ref_twist)
 
 
 class Inertia(NamedTuple):
@@ -110,10 +112,15 @@ class Clock(NamedTuple):
 
 
 def geometry(rod) -> Geometry:
-    """The Geometry of a Rod (its own arrays)."""
-    return Geometry(rod.positions, rod.twist, rod.d1, rod.tangents, rod.edge_lengths,
-                    rod.curvature_binormal,
-                    rod.reference_twist, rod.link_on, rod.rest_lengths)
+    """The Geometry of a Rod (its own arrays; the cosine and sine of its reference twist new)."""
+    return frames_of(rod.positions, rod.twist, rod.d1, rod.tangents, rod.edge_lengths,
+                     rod.curvature_binormal, rod.reference_twist, rod.link_on, rod.rest_lengths)
+
+
+def frames_of(x, theta, d1, tangent, length, kb, ref_twist, link_on, rest_length) -> Geometry:
+    """A Geometry of these arrays (see Geometry), with cos and sin of ref_twist computed."""
+    return Geometry(x, theta, d1, tangent, length, kb, ref_twist, link_on, rest_length,
+                    np.cos(ref_twist), np.sin(ref_twist))
 
 
 def inertia(rod) -> Inertia:

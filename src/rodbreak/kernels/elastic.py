@@ -108,7 +108,7 @@ def internal_forces(geo, stiffness, bc, force, torque, energy):
 
     The terms are fused into two loops (edges, joints) for speed; their Hessians follow below.
     """
-    x, theta, link_on, tangent, length = geo.x, geo.theta, geo.link_on, geo.tangent, geo.length
+    theta, link_on, tangent, length = geo.theta, geo.link_on, geo.tangent, geo.length
     kb, ref_twist, d1, rest_length = geo.kb, geo.ref_twist, geo.d1, geo.rest_length
     stage_link, stage_axis, stage_angle = bc.stage_link, bc.stage_axis, bc.stage_angle
     ea, ei, gj = stiffness[0], stiffness[1], stiffness[2]

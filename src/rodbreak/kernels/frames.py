@@ -15,6 +15,9 @@ from numba import njit
 
 from .layout import FAST
 
+#: largest tangent of a reference-twist change per update taken by its series (update_frames)
+SMALL_TURN = 1e-2
+
 
 @njit(cache=True, fastmath=FAST)
 def cross3(ax, ay, az, bx, by, bz):
@@ -64,9 +67,13 @@ def update_frames(geo):
 
     At a joint, with k = t_{i-1} x t_i and c = t_{i-1} . t_i, kb = 2 k / (1 + c) (the same as
     2 e_{i-1} x e_i / (|e_{i-1}||e_i| + e_{i-1} . e_i)) and the transport of d1_{i-1} onto t_i is
-    c d1 + k x d1 + (k . d1) kb / 2: one cross product serves both, and no square root."""
+    c d1 + k x d1 + (k . d1) kb / 2: one cross product serves both, and no square root. The
+    reference twist, the angle phi from that transported director to d1_i, moves little in a
+    step: from its cosine and sine and those kept of the old angle, the change is the arctangent
+    of a small ratio z (a series to z^7, exact to 1e-19 for |z| < SMALL_TURN); atan2 otherwise."""
     x, link_on, tangent, length, d1, kb, ref_twist = (geo.x, geo.link_on, geo.tangent, geo.length,
                                                       geo.d1, geo.kb, geo.ref_twist)
+    ref_cos, ref_sin = geo.ref_cos, geo.ref_sin
     n_links = link_on.shape[0]
     for j in range(n_links):
         if not link_on[j]:
@@ -95,6 +102,7 @@ def update_frames(geo):
         if not (link_on[i - 1] and link_on[i]):
             kb[i, 0] = kb[i, 1] = kb[i, 2] = 0.0
             ref_twist[i] = 0.0
+            ref_cos[i], ref_sin[i] = 1.0, 0.0
             continue
         ax, ay, az = tangent[i - 1, 0], tangent[i - 1, 1], tangent[i - 1, 2]
         bx, by, bz = tangent[i, 0], tangent[i, 1], tangent[i, 2]
@@ -107,8 +115,19 @@ def update_frames(geo):
         wx, wy, wz = cross3(kx, ky, kz, ux, uy, uz)
         f = 0.5 * (kx * ux + ky * uy + kz * uz)
         px, py, pz = c * ux + wx + f * kbx, c * uy + wy + f * kby, c * uz + wz + f * kbz
-        ang = signed_angle(px, py, pz, d1[i, 0], d1[i, 1], d1[i, 2], bx, by, bz)
-        ref_twist[i] = wrap_near(ang, ref_twist[i])
+        qx, qy, qz = d1[i, 0], d1[i, 1], d1[i, 2]
+        nx, ny, nz = cross3(px, py, pz, qx, qy, qz)
+        sin_phi = nx * bx + ny * by + nz * bz
+        cos_phi = px * qx + py * qy + pz * qz
+        sin_turn = sin_phi * ref_cos[i] - cos_phi * ref_sin[i]
+        cos_turn = cos_phi * ref_cos[i] + sin_phi * ref_sin[i]
+        if cos_turn > 0.0 and abs(sin_turn) < SMALL_TURN * cos_turn:
+            z = sin_turn / cos_turn
+            z2 = z * z
+            ref_twist[i] += z * (1.0 - z2 * (1.0 / 3.0 - z2 * (0.2 - z2 / 7.0)))
+        else:
+            ref_twist[i] = wrap_near(math.atan2(sin_phi, cos_phi), ref_twist[i])
+        ref_cos[i], ref_sin[i] = cos_phi, sin_phi
 
 
 @njit(cache=True)

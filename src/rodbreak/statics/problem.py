@@ -95,8 +95,8 @@ class _State:
 
     def geometry(self, link_on: np.ndarray, rest_length: np.ndarray) -> kernels.Geometry:
         """The state as the compiled code reads it (its own arrays)."""
-        return kernels.Geometry(self.x, self.theta, self.d1, self.tangent, self.length, self.kb,
-                                self.ref_twist, link_on, rest_length)
+        return kernels.frames_of(self.x, self.theta, self.d1, self.tangent, self.length, self.kb,
+                                 self.ref_twist, link_on, rest_length)
 
     def moved(self, dx: np.ndarray, dtheta: np.ndarray, link_on: np.ndarray,
               rest_length: np.ndarray) -> "_State":
