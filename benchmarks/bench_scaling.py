@@ -18,6 +18,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import argparse  # noqa: E402
 import json  # noqa: E402
 import time  # noqa: E402
+import warnings  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
@@ -30,10 +31,11 @@ MESHES = (50, 100, 200, 400, 800)
 def step_cost(n_elements: int, repeats: int) -> tuple[float, float]:
     """(median wall time of one step [us], dt [s]) for the rod of n_elements."""
     import rodbreak as rb
+    from rodbreak.fracture import fracture_model
     from rodbreak.resolution import auto_time_step
 
     rod, boundary = bent_twisted_rod(n_elements)
-    dt = auto_time_step(rod.material, n_elements)
+    dt = auto_time_step(rod.material, n_elements, fracture_model(None))
     n_steps = max(2000, 400_000 // n_elements)
     rb.simulate(rod, boundary, n_steps=10, dt=dt)
     times = []
@@ -47,11 +49,14 @@ def step_cost(n_elements: int, repeats: int) -> tuple[float, float]:
 def point_cost(n_elements: int, repeats: int) -> float:
     """Median wall time [s] of one replay point at n_elements."""
     import rodbreak as rb
+    from rodbreak.resolution import ResolutionWarning
 
     mat = rb.spaghetti()
 
     def point():
-        return rb.replay(mat, 0.18, 0.0, min_fragment_length=0.036, n_elements=n_elements)
+        with warnings.catch_warnings():   # the coarse meshes are under-resolved on purpose
+            warnings.simplefilter("ignore", ResolutionWarning)
+            return rb.replay(mat, 0.18, 0.0, min_fragment_length=0.036, n_elements=n_elements)
 
     point()
     times = []
@@ -75,11 +80,18 @@ def figure(report: dict, path: Path) -> None:
     left.loglog(n, report["us_per_step"][0] * n / n[0], "k:", label="~ N")
     left.set(xlabel="elements N", ylabel="one step [us]", title="per step")
     right.loglog(n, report["point_s"], "s-", color="C1", label="measured")
-    right.loglog(n, report["point_s"][0] * (n / n[0]) ** 2, "k:", label="~ N^2 (dt ~ 1/N)")
+    right.loglog(n, report["point_s"][-1] * (n / n[-1]) ** 3, "k:",
+                 label="~ N^3 (dt ~ h^2: bending-limited)")
     right.set(xlabel="elements N", ylabel="one replay point [s]", title="per point (cascade + C)")
+    left.legend(frameon=False)
     for ax in (left, right):
-        ax.legend(frameon=False)
         ax.grid(True, which="both", alpha=0.3)
+        ax.set_xticks(n, [str(int(v)) for v in n])
+        ax.minorticks_off()
+    ticks = [t for t in (1, 2, 3, 5, 10, 20, 30, 50, 100, 200)
+             if min(report["us_per_step"]) / 1.5 <= t <= max(report["us_per_step"]) * 1.5]
+    left.set_yticks(ticks, [str(t) for t in ticks])
+    right.legend(frameon=False, loc="upper left")
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path)
@@ -90,7 +102,12 @@ def main() -> None:
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--figure", type=Path, default=None, help="write the figure here (PNG)")
+    parser.add_argument("--from-json", type=Path, default=None,
+                        help="draw the figure from a report this script printed before")
     args = parser.parse_args()
+    if args.from_json is not None:
+        figure(json.loads(args.from_json.read_text()), args.figure or Path("scaling.png"))
+        return
     report = {"n_elements": list(MESHES), "us_per_step": [], "dt_s": [], "point_s": []}
     for n in MESHES:
         us, dt = step_cost(n, args.repeats)
