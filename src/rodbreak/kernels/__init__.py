@@ -22,9 +22,24 @@ from .fracture import (COH_EB0, COH_END_STEP, COH_ET0, COH_LAST_Q, COH_LAST_SCAL
                        COH_T0, COH_VERTEX, COH_WORK, N_COH_REAL, NO_FRACTURE, cohesive_forces,
                        find_fracture, find_fracture_averaged, joint_stress_squared,
                        release_scale, stress_squared)
-from .frames import (cross3, joint_curvature, joint_measures, joint_twist_density, signed_angle,
+from .frames import (cross3, joint_curvature, joint_curvature_squared, joint_measures, joint_twist_density, signed_angle,
                      stage_offset, stage_twist, transport, update_frames, wrap_near)
 from .layout import (E_BEND, E_DISSIPATED, E_KIN_ROT, E_KIN_TRANS, E_STRETCH, E_TWIST, FAST,
                      MAX_STRAIN, N_ENERGY, STATUS_BLOWUP, STATUS_NONFINITE, STATUS_OK,
                      STATUS_OPENED, STATUS_STOPPED)
 from .loop import apply_constraints, integrate, kinetic_energy, record_sample, state_is_bad, verlet_step
+
+__all__ = ["Boundary", "Clock", "Constants", "FractureRule", "Geometry", "HistoryBuffers", "Inertia",
+           "Openings", "boundary", "clock", "constants", "fracture_rule", "frames_of", "geometry",
+           "history_buffers", "inertia", "no_fracture", "no_openings", "openings", "stages_only",
+           "tail", "BANDWIDTH", "DOF_PER_VERTEX", "add_joint_moment", "assemble_hessian",
+           "deinterleave", "eliminate_dofs", "interleave", "internal_forces", "COH_EB0",
+           "COH_END_STEP", "COH_ET0", "COH_LAST_Q", "COH_LAST_SCALE", "COH_START", "COH_T0",
+           "COH_VERTEX", "COH_WORK", "N_COH_REAL", "NO_FRACTURE", "cohesive_forces",
+           "find_fracture", "find_fracture_averaged", "joint_stress_squared", "release_scale",
+           "stress_squared", "cross3", "joint_curvature", "joint_curvature_squared", "joint_measures", "joint_twist_density",
+           "signed_angle", "stage_offset", "stage_twist", "transport", "update_frames",
+           "wrap_near", "E_BEND", "E_DISSIPATED", "E_KIN_ROT", "E_KIN_TRANS", "E_STRETCH",
+           "E_TWIST", "FAST", "MAX_STRAIN", "N_ENERGY", "STATUS_BLOWUP", "STATUS_NONFINITE",
+           "STATUS_OK", "STATUS_OPENED", "STATUS_STOPPED", "apply_constraints", "integrate",
+           "kinetic_energy", "record_sample", "state_is_bad", "verlet_step"]

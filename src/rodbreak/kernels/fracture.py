@@ -20,7 +20,7 @@ import math
 from numba import njit
 
 from .elastic import add_joint_moment
-from .frames import joint_curvature, joint_twist_density
+from .frames import joint_curvature_squared, joint_twist_density
 from .layout import E_BEND, E_TWIST, FAST
 
 NO_FRACTURE = -1
@@ -31,7 +31,7 @@ N_COH_REAL = 7
 COH_WORK, COH_LAST_Q, COH_LAST_SCALE = 0, 1, 2
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def stress_squared(code, kappa2, tw, E, mu, r):
     """Square of the effective stress [Pa^2] of criterion `code` (0 paper Eq. 2, 1 von Mises Eq. 4,
     2 principal Eq. 5, see fracture.py) for kappa^2 [1/m^2] and tw [rad/m]: the one place the
@@ -45,12 +45,13 @@ def stress_squared(code, kappa2, tw, E, mu, r):
     return r * r * (b2 + a2 + math.sqrt(a2) * math.sqrt(a2 + 2.0 * b2))
 
 
-@njit(cache=True)
-def joint_stress_squared(code, i, geo, E, mu, r):
-    """Square of the effective stress [Pa^2] at joint i of a Geometry."""
-    kappa = joint_curvature(i, geo.kb, geo.rest_length)
-    tw = joint_twist_density(i, geo.theta, geo.ref_twist, geo.rest_length)
-    return stress_squared(code, kappa * kappa, tw, E, mu, r)
+@njit(cache=True, inline="always")
+def joint_stress_squared(code, i, kb, theta, ref_twist, rest_length, E, mu, r):
+    """Square of the effective stress [Pa^2] at joint i (arrays of a Geometry: a function called
+    per joint takes arrays, not the whole Geometry, which would be copied at every call)."""
+    kappa2 = joint_curvature_squared(i, kb, rest_length)
+    tw = joint_twist_density(i, theta, ref_twist, rest_length)
+    return stress_squared(code, kappa2, tw, E, mu, r)
 
 
 @njit(cache=True)
@@ -58,13 +59,15 @@ def find_fracture(rule, geo):
     """(vertex, stress [Pa]) of the candidate joint most over its critical stress (FractureRule),
     or (NO_FRACTURE, 0) if every candidate is below it."""
     candidate, inv_sigma_c2 = rule.candidate, rule.inv_sigma_c2
+    kb, theta, ref_twist, rest_length = geo.kb, geo.theta, geo.ref_twist, geo.rest_length
+    code, E, mu, r = rule.code, rule.youngs, rule.shear, rule.radius
     best = NO_FRACTURE
     best_ratio = 1.0
     best_sq = 0.0
     for i in range(1, candidate.shape[0] - 1):
         if not candidate[i]:
             continue
-        sq = joint_stress_squared(rule.code, i, geo, rule.youngs, rule.shear, rule.radius)
+        sq = joint_stress_squared(code, i, kb, theta, ref_twist, rest_length, E, mu, r)
         ratio = sq * inv_sigma_c2[i]
         if ratio >= best_ratio:
             best, best_ratio, best_sq = i, ratio, sq
@@ -81,6 +84,8 @@ def find_fracture_averaged(rule, geo, step):
     if n_avg <= 1:
         return find_fracture(rule, geo)
     candidate, inv_sigma_c2 = rule.candidate, rule.inv_sigma_c2
+    kb, theta, ref_twist, rest_length = geo.kb, geo.theta, geo.ref_twist, geo.rest_length
+    code, E, mu, r = rule.code, rule.youngs, rule.shear, rule.radius
     slot = ring_info[0]
     record = step > ring_info[1]
     best = NO_FRACTURE
@@ -90,8 +95,8 @@ def find_fracture_averaged(rule, geo, step):
         if not candidate[i]:
             continue
         if record:
-            stress = math.sqrt(joint_stress_squared(rule.code, i, geo, rule.youngs, rule.shear,
-                                                    rule.radius))
+            stress = math.sqrt(joint_stress_squared(code, i, kb, theta, ref_twist, rest_length,
+                                                    E, mu, r))
             ring_sum[i] += stress - ring[i, slot]
             ring[i, slot] = stress
         mean = ring_sum[i] / n_avg

@@ -4,7 +4,7 @@ reference twist, rotary stages, and the curvature and twist density at the joint
 A joint is an interior vertex i whose links i-1 and i are both edges; it carries the curvature
 binormal kb_i = 2 e_{i-1} x e_i / (|e_{i-1}||e_i| + e_{i-1} . e_i) and the reference twist. Its
 curvature is 2 |kb_i| / l_i and its twist density 2 m_i / l_i, l_i = lbar_{i-1} + lbar_i: computed
-here once (joint_curvature, joint_twist_density) for every user.
+here once (joint_curvature_squared, joint_curvature, joint_twist_density) for every user.
 """
 
 from __future__ import annotations
@@ -146,14 +146,20 @@ def stage_twist(theta, d1, tangent, stage_link, stage_axis, stage_angle, s):
     return theta[j] + stage_offset(stage_axis[s], d1, tangent, j) - stage_angle[s]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
+def joint_curvature_squared(i, kb, rest_length):
+    """Square of the curvature at joint i, (2 |kb_i| / (lbar_{i-1} + lbar_i))^2 [1/m^2]."""
+    vor = rest_length[i - 1] + rest_length[i]
+    return 4.0 * (kb[i, 0] ** 2 + kb[i, 1] ** 2 + kb[i, 2] ** 2) / (vor * vor)
+
+
+@njit(cache=True, inline="always")
 def joint_curvature(i, kb, rest_length):
     """Curvature at joint i, 2 |kb_i| / (lbar_{i-1} + lbar_i) [1/m]."""
-    vor = rest_length[i - 1] + rest_length[i]
-    return 2.0 * math.sqrt(kb[i, 0] ** 2 + kb[i, 1] ** 2 + kb[i, 2] ** 2) / vor
+    return math.sqrt(joint_curvature_squared(i, kb, rest_length))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def joint_twist_density(i, theta, ref_twist, rest_length):
     """Twist density at joint i, 2 m_i / (lbar_{i-1} + lbar_i) [rad/m], m_i = theta_i - theta_{i-1} + ref_twist_i."""
     vor = rest_length[i - 1] + rest_length[i]
