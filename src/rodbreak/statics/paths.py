@@ -10,6 +10,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from .. import fracture
+from ..elastica import solve_max_curvature
 from ..material import Material, ParameterError
 from ..rod import Rod
 
@@ -25,6 +26,8 @@ START_GAP = 1e-3
 NEARLY_STRAIGHT = 1.0 - START_GAP
 #: continuation steps of a loading path, and of the search for the fracture end distance
 PATH_STEPS, FRACTURE_PATH_STEPS = 32, 24
+#: half width / L of the bracket about the elastica's fracture point at zero twist
+UNTWISTED_BRACKET = 2e-3
 #: the fracture end distance is found to this times L: the peak stress of a solve is only known
 #: to about 1e-10 of itself (solver tolerance), below which a root find chases noise
 ROOT_XTOL = 1e-10
@@ -278,6 +281,29 @@ def _refine_fracture(material: Material, twist: float, sigma: float, below: Equi
     return equilibrium(material, root, twist, initial=_predictor(near[::-1], root), **solve)
 
 
+def _untwisted_fracture(material: Material, sigma: float, criterion: str, n_elements: int | None,
+                        d_min: float) -> Equilibrium | None:
+    """The fracture equilibrium of an untwisted rod without a loading path: the closed-form
+    elastica is on the branch there, so the discrete fracture point lies within UNTWISTED_BRACKET
+    L of the elastica's D* where kappa_max = kappa_c (Eq. 3 at zero twist); refined in that
+    bracket. None where the bracket does not hold the root (the loading path is then taken)."""
+    length = material.length
+    kappa_c = fracture.critical_curvature(sigma, 0.0, material, criterion)
+    try:
+        d_star = solve_max_curvature(kappa_c, length).end_distance
+    except ParameterError:
+        return None
+    low, high = d_star - UNTWISTED_BRACKET * length, d_star + UNTWISTED_BRACKET * length
+    if low <= d_min or high >= NEARLY_STRAIGHT * length:
+        return None
+    solve = dict(tol=DEFAULT_TOL, max_iter=DEFAULT_MAX_ITER, criterion=criterion)
+    below = equilibrium(material, low, 0.0, n_elements=n_elements, **solve)
+    above = equilibrium(material, high, 0.0, n_elements=n_elements, **solve)
+    if not (below.peak_stress >= sigma > above.peak_stress and below.stable and above.stable):
+        return None
+    return _refine_fracture(material, 0.0, sigma, below, above, n_elements, solve)
+
+
 def fracture_end_distance(material: Material, sigma_c: float | None = None, twist: float = 0.0,
                           criterion: str = "paper", n_elements: int | None = None,
                           d_min: float | None = None) -> tuple[float, Equilibrium]:
@@ -290,6 +316,10 @@ def fracture_end_distance(material: Material, sigma_c: float | None = None, twis
         sigma_c = material.critical_stress
     check_twist_below_yield(material, twist, sigma_c, criterion)
     d_min = 0.05 * material.length if d_min is None else d_min
+    if twist == 0.0:
+        found = _untwisted_fracture(material, float(sigma_c), criterion, n_elements, d_min)
+        if found is not None:
+            return found.end_distance, found
     path = loading_path(material, twist, end_distances=FRACTURE_PATH_STEPS, d_min=d_min, n_elements=n_elements,
                         stop_at_stress=sigma_c, criterion=criterion)
     if path.fracture is None:
