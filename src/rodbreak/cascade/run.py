@@ -109,10 +109,13 @@ def _merge(segments: list[_Segment], inserts: list[int], n_final: int) -> Histor
 def _run_stretch(state: Rod, bc: Assembled, sigma_c: np.ndarray, candidates: np.ndarray,
                  code: int, t0: float, dt: float, step: int, n_steps: int, sample_every: int,
                  skip_entry: bool, energy: np.ndarray, fracture_on: bool, n_inserts: int,
-                 openings: "list[_Opening]", opening_time: float, ring: tuple):
-    """One call of the compiled loop; returns (status, step, vertex, stress, segment)."""
+                 openings: "list[_Opening]", opening_time: float, ring: tuple,
+                 full_history: bool = True):
+    """One call of the compiled loop; returns (status, step, vertex, stress, segment); without
+    full_history the segment's history holds times and curvature only (its other arrays are
+    one row of scratch)."""
     m = state.n_vertices
-    hist = kernels.history_buffers((n_steps - step) // sample_every + 2, m)
+    hist = kernels.history_buffers((n_steps - step) // sample_every + 2, m, full_history)
     if fracture_on:
         rule = kernels.fracture_rule(candidates, 1.0 / sigma_c ** 2, code, state.material, *ring)
     else:
@@ -131,7 +134,7 @@ def _run_stretch(state: Rod, bc: Assembled, sigma_c: np.ndarray, candidates: np.
         o.state = row.copy()
     if status not in (kernels.STATUS_OK, kernels.STATUS_STOPPED, kernels.STATUS_OPENED):
         raise SimulationError(blow_up_message("cascade", status, step, t0 + step * dt, dt, state))
-    segment = _Segment(History(*(a[:got] for a in hist)), n_inserts)
+    segment = _Segment(History(*(a[:got] for a in hist[:-1])), n_inserts)
     return status, step, int(vertex), float(stress), segment
 
 
@@ -203,6 +206,7 @@ class _CascadeRun:
         self.after_first = None
         self.step = 0
         self.skip_entry = False
+        self.full_history = True   # False: curvature only (the companion run behind C)
 
     def candidates(self) -> np.ndarray:
         """Joints that may break now (M,) bool."""
@@ -216,7 +220,8 @@ class _CascadeRun:
             status, self.step, vertex, stress, segment = _run_stretch(
                 self.state, self.bc, self.strength, self.candidates(), self.code, 0.0, self.dt,
                 self.step, target, self.sample_every, self.skip_entry, self.energy, fracture_on,
-                len(self.inserts), self.openings, self.opening_time, self._ring())
+                len(self.inserts), self.openings, self.opening_time, self._ring(),
+                self.full_history)
             self.segments.append(segment)
             self.skip_entry = True
             if status == kernels.STATUS_OK:
@@ -232,7 +237,8 @@ class _CascadeRun:
                 self.segments.append(_run_stretch(
                     self.state, self.bc, self.strength, self.candidates(), self.code, 0.0,
                     self.dt, self.step, self.step, 1, False, self.energy, False,
-                    len(self.inserts), self.openings, self.opening_time, self._ring())[4])
+                    len(self.inserts), self.openings, self.opening_time, self._ring(),
+                    self.full_history)[4])
                 return
 
     def _ring(self) -> tuple:
@@ -392,11 +398,12 @@ def binary_fracture_ratio(run: _CascadeRun) -> tuple[float, float]:
     t_arrive = theory.bending_packet_time(state.material, wave_lambda, distance)
     n_steps = max(1, int(round(t_arrive / run.dt)))
     probe = run._snapshot()
-    # every step, unless the history (positions, twist, curvature, ... ~ 7 M floats a sample)
-    # would pass C_HISTORY_BYTES; then every k-th step, k at most a tenth of the averaging window
+    # every step, unless the curvature history (M floats a sample; only it is recorded) would
+    # pass C_HISTORY_BYTES; then every k-th step, k at most a tenth of the averaging window
     window = run.ring.shape[1]
-    every = int(np.ceil(n_steps * 7 * state.n_vertices * 8 / C_HISTORY_BYTES))
+    every = int(np.ceil(n_steps * state.n_vertices * 8 / C_HISTORY_BYTES))
     probe.sample_every = max(1, min(every, window // 10)) if window > 1 else 1
+    probe.full_history = False
     probe.run(run.step + n_steps, False, False)
     curvature = probe.curvature_history()
     ok = fracture_candidates(probe.state, lam, [o.vertex for o in probe.openings])

@@ -89,7 +89,8 @@ class Openings(NamedTuple):
 
 
 class HistoryBuffers(NamedTuple):
-    """Where the loop writes its samples."""
+    """Where the loop writes its samples: all fields, or (full = False) only times and curvature,
+    the other arrays then one row of scratch."""
 
     times: np.ndarray          # (n,) [s]
     positions: np.ndarray      # (n, M, 3) [m]
@@ -97,6 +98,7 @@ class HistoryBuffers(NamedTuple):
     curvature: np.ndarray      # (n, M) [1/m]
     twist_density: np.ndarray  # (n, M) [rad/m]
     energies: np.ndarray       # (n, N_ENERGY) [J]
+    full: bool                 # every field recorded
 
 
 class Clock(NamedTuple):
@@ -179,18 +181,22 @@ def no_openings() -> Openings:
     return Openings(np.zeros((0, 2), dtype=np.int64), np.zeros((0, N_COH_REAL)), np.zeros((0, 3)), 1.0)
 
 
-def history_buffers(n_samples: int, n_vertices: int) -> HistoryBuffers:
-    """Zeroed buffers for n_samples samples of a rod of n_vertices."""
+def history_buffers(n_samples: int, n_vertices: int, full: bool = True) -> HistoryBuffers:
+    """Zeroed buffers for n_samples samples of a rod of n_vertices (full = False: times and
+    curvature only, for a run that needs no more, such as the companion run behind C)."""
     from .loop import N_ENERGY
 
-    return HistoryBuffers(np.zeros(n_samples), np.zeros((n_samples, n_vertices, 3)),
-                          np.zeros((n_samples, n_vertices - 1)), np.zeros((n_samples, n_vertices)),
-                          np.zeros((n_samples, n_vertices)), np.zeros((n_samples, N_ENERGY)))
+    rows = n_samples if full else 1
+    return HistoryBuffers(np.zeros(n_samples), np.zeros((rows, n_vertices, 3)),
+                          np.zeros((rows, n_vertices - 1)), np.zeros((n_samples, n_vertices)),
+                          np.zeros((rows, n_vertices)), np.zeros((rows, N_ENERGY)), bool(full))
 
 
 def tail(buffers: HistoryBuffers, start: int) -> HistoryBuffers:
-    """The buffers from sample `start` on (views)."""
-    return HistoryBuffers(*(array[start:] for array in buffers))
+    """The full buffers from sample `start` on (views)."""
+    if not buffers.full:
+        raise ValueError("tail needs full history buffers")
+    return HistoryBuffers(*(array[start:] for array in buffers[:-1]), True)
 
 
 def clock(t0: float, dt: float, step0: int, n_steps: int, sample_every: int, check_every: int,

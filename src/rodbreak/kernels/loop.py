@@ -115,9 +115,13 @@ def verlet_step(geo, inr, const, bc, op, dt, time_next, force, torque, energy):
 
 @njit(cache=True)
 def record_sample(k, time, geo, inr, bc, energy, hist):
-    """Store sample k of the history (time, positions, twist, curvature, twist density, energies)."""
-    kinetic_energy(inr, energy)
+    """Store sample k of the history (time, positions, twist, curvature, twist density, energies;
+    time and curvature only where hist.full is False)."""
     hist.times[k] = time
+    if not hist.full:
+        joint_measures(geo, bc, hist.curvature[k], hist.twist_density[0])
+        return
+    kinetic_energy(inr, energy)
     x, theta = geo.x, geo.theta
     for i in range(x.shape[0]):
         for c in range(3):
