@@ -106,38 +106,6 @@ def _merge(segments: list[_Segment], inserts: list[int], n_final: int) -> Histor
     return concatenate([_in_final_layout(seg, inserts, n_final) for seg in segments])
 
 
-def _run_stretch(state: Rod, bc: Assembled, sigma_c: np.ndarray, candidates: np.ndarray,
-                 code: int, t0: float, dt: float, step: int, n_steps: int, sample_every: int,
-                 skip_entry: bool, energy: np.ndarray, fracture_on: bool, n_inserts: int,
-                 openings: "list[_Opening]", opening_time: float, ring: tuple,
-                 full_history: bool = True):
-    """One call of the compiled loop; returns (status, step, vertex, stress, segment); without
-    full_history the segment's history holds times and curvature only (its other arrays are
-    one row of scratch)."""
-    m = state.n_vertices
-    hist = kernels.history_buffers((n_steps - step) // sample_every + 2, m, full_history)
-    if fracture_on:
-        rule = kernels.fracture_rule(candidates, 1.0 / sigma_c ** 2, code, state.material, *ring)
-    else:
-        rule = kernels.no_fracture(m)._replace(ring=ring[0], ring_sum=ring[1], ring_info=ring[2])
-    if openings:
-        cracks = kernels.openings(np.array([[o.vertex, o.end_step] for o in openings]),
-                                  np.array([o.moments for o in openings]),
-                                  np.array([o.state for o in openings]), max(opening_time, dt))
-    else:
-        cracks = kernels.no_openings()._replace(opening_time=float(max(opening_time, dt)))
-    clock = kernels.clock(t0, dt, step, n_steps, sample_every, 100, skip_entry)
-    status, step, got, vertex, stress = kernels.integrate(
-        state.geometry(), state.inertia(), kernels.constants(state.material), kernels.boundary(bc),
-        rule, cracks, hist, clock, energy)
-    for o, row in zip(openings, cracks.state):
-        o.state = row.copy()
-    if status not in (kernels.STATUS_OK, kernels.STATUS_STOPPED, kernels.STATUS_OPENED):
-        raise SimulationError(blow_up_message("cascade", status, step, t0 + step * dt, dt, state))
-    segment = _Segment(History(*(a[:got] for a in hist[:-1])), n_inserts)
-    return status, step, int(vertex), float(stress), segment
-
-
 def _assemble_at(state: Rod, boundary, time: float) -> Assembled:
     """Boundary arrays for the rod as it is now, stage angles advanced to time [s]."""
     bc = assemble(state, boundary)
@@ -212,18 +180,49 @@ class _CascadeRun:
         """Joints that may break now (M,) bool."""
         return fracture_candidates(self.state, self.lam, [o.vertex for o in self.openings])
 
+    def _stretch(self, target: int, fracture_on: bool,
+                 final_sample: bool = False) -> tuple[int, int, float]:
+        """One call of the compiled loop from the current step to global step target, its
+        samples appended as a segment (without full_history: times and curvature only, the other
+        arrays one row of scratch); final_sample: no steps, only a sample of the state as it is.
+        Returns (status, vertex, stress)."""
+        state, dt = self.state, self.dt
+        m = state.n_vertices
+        every = 1 if final_sample else self.sample_every
+        hist = kernels.history_buffers((target - self.step) // every + 2, m, self.full_history)
+        ring = (self.ring, self.ring_sum, self.ring_info)
+        if fracture_on:
+            rule = kernels.fracture_rule(self.candidates(), 1.0 / self.strength ** 2, self.code,
+                                         state.material, *ring)
+        else:
+            rule = kernels.no_fracture(m)._replace(ring=ring[0], ring_sum=ring[1], ring_info=ring[2])
+        opening_time = float(max(self.opening_time, dt))
+        if self.openings:
+            cracks = kernels.openings(np.array([[o.vertex, o.end_step] for o in self.openings]),
+                                      np.array([o.moments for o in self.openings]),
+                                      np.array([o.state for o in self.openings]), opening_time)
+        else:
+            cracks = kernels.no_openings()._replace(opening_time=opening_time)
+        clock = kernels.clock(0.0, dt, self.step, target, every, 100,
+                              self.skip_entry and not final_sample)
+        status, self.step, got, vertex, stress = kernels.integrate(
+            state.geometry(), state.inertia(), kernels.constants(state.material),
+            kernels.boundary(self.bc), rule, cracks, hist, clock, self.energy)
+        for o, row in zip(self.openings, cracks.state):
+            o.state = row.copy()
+        if status not in (kernels.STATUS_OK, kernels.STATUS_STOPPED, kernels.STATUS_OPENED):
+            raise SimulationError(blow_up_message("cascade", status, self.step, self.step * dt, dt,
+                                                  state))
+        self.segments.append(_Segment(History(*(a[:got] for a in hist[:-1])), len(self.inserts)))
+        self.skip_entry = True
+        return status, int(vertex), float(stress)
+
     def run(self, n_steps: int, fracture_on: bool, stop_when_done: bool) -> None:
         """Advance to global step n_steps (or until nothing can break any more), cracking and splitting."""
         while True:
             # the compiled loop returns every chunk of steps, so that Ctrl-C is seen promptly
             target = min(n_steps, self.step + chunk_steps(self.state.n_vertices))
-            status, self.step, vertex, stress, segment = _run_stretch(
-                self.state, self.bc, self.strength, self.candidates(), self.code, 0.0, self.dt,
-                self.step, target, self.sample_every, self.skip_entry, self.energy, fracture_on,
-                len(self.inserts), self.openings, self.opening_time, self._ring(),
-                self.full_history)
-            self.segments.append(segment)
-            self.skip_entry = True
+            status, vertex, stress = self._stretch(target, fracture_on)
             if status == kernels.STATUS_OK:
                 if self.step >= n_steps:
                     return
@@ -234,16 +233,8 @@ class _CascadeRun:
                 opening = self.openings.pop(vertex)
                 self._split(opening.vertex, float(opening.state[kernels.COH_WORK]), opening.event)
             if stop_when_done and not self.openings and not np.any(self.candidates()):
-                self.segments.append(_run_stretch(
-                    self.state, self.bc, self.strength, self.candidates(), self.code, 0.0,
-                    self.dt, self.step, self.step, 1, False, self.energy, False,
-                    len(self.inserts), self.openings, self.opening_time, self._ring(),
-                    self.full_history)[4])
+                self._stretch(self.step, False, final_sample=True)
                 return
-
-    def _ring(self) -> tuple:
-        """The incubation-time stress history for the compiled loop."""
-        return self.ring, self.ring_sum, self.ring_info
 
     def _crack(self, vertex: int, stress: float) -> None:
         """A crack starts at a joint: an event; the split now (paper model) or after the opening time."""
