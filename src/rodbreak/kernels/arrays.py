@@ -39,9 +39,9 @@ class Inertia(NamedTuple):
     vertex_mass: np.ndarray   # (M,) lumped masses [kg]
     link_inertia: np.ndarray  # (M-1,) polar moments of the edges [kg m^2]
     frozen_vertex: np.ndarray  # (M,) bool: held still (a frozen fragment)
-    frozen_link: np.ndarray    # (M-1,) bool
     inv_mass: np.ndarray       # (M,) 1 / vertex_mass [1/kg], 0 for a massless vertex
-    inv_inertia: np.ndarray    # (M-1,) 1 / link_inertia, 0 where it moves not (a gap, frozen)
+    inv_inertia: np.ndarray    # (M-1,) 1 / link_inertia, 0 where the link does not turn (a gap,
+                               # a frozen link)
 
 
 class Constants(NamedTuple):
@@ -131,8 +131,8 @@ def inertia(rod) -> Inertia:
     inv_mass = np.divide(1.0, mass, out=np.zeros_like(mass), where=mass > 0.0)
     moving = rod.link_on & ~rod.frozen_link & (inertia > 0.0)
     inv_inertia = np.divide(1.0, inertia, out=np.zeros_like(inertia), where=moving)
-    return Inertia(rod.velocities, rod.twist_rate, mass, inertia, rod.frozen_vertex,
-                   rod.frozen_link, inv_mass, inv_inertia)
+    return Inertia(rod.velocities, rod.twist_rate, mass, inertia, rod.frozen_vertex, inv_mass,
+                   inv_inertia)
 
 
 def constants(material) -> Constants:
