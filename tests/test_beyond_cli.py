@@ -89,6 +89,11 @@ def test_impact_sweep_fits_the_fragment_length_exponent_and_resumes(rodbreak, tm
     slope = np.polyfit(np.log(means.index), np.log(means.to_numpy()), 1)[0]
     assert summary["exponent"] == pytest.approx(slope, abs=0.05 + 2 * summary["exponent_stderr"])
     assert np.isfinite(summary["exponent_stderr"]) and (tmp_path / "impact.png").exists()
+    measured = table[table["n_fragments"] >= 2].dropna(subset=["measured_buckling_wavelength_m"])
+    wavelengths = measured.groupby("speed_m_s")["measured_buckling_wavelength_m"].mean()
+    assert len(wavelengths) == 3   # the buckling wavelength measured in every run
+    slope = np.polyfit(np.log(wavelengths.index), np.log(wavelengths.to_numpy()), 1)[0]
+    assert summary["wavelength_exponent"] == pytest.approx(slope, abs=0.05 + 2 * summary["wavelength_exponent_stderr"])
     again = json.loads(rodbreak(*args)[1])  # resumed: nothing runs again, the same fit
     assert again["exponent"] == summary["exponent"]
 

@@ -241,6 +241,7 @@ def test_unknown_option_is_a_usage_error_and_verbose_shows_details(rodbreak):
     assert verbose.stderr.strip().splitlines()[-1].startswith("rodbreak: error:")
 
 
+@pytest.mark.slow  # a subprocess (3 s); the commands are tested in-process
 # The one test that starts a real interpreter. It is kept because only a separate process shows
 # what in-process calls cannot: that `python -m rodbreak` (__main__.py's sys.exit(main())) hands
 # the exit code to the shell, and that stderr is one line with a bare interpreter's own warning

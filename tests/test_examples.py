@@ -11,7 +11,7 @@ EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 @pytest.mark.parametrize("script, expect", [
     pytest.param("quench.py", "v =  500.0 mm/s", marks=pytest.mark.slow),
-    ("calibrate_bench.py", "youngs_modulus"),
+    pytest.param("calibrate_bench.py", "youngs_modulus", marks=pytest.mark.slow),  # the calibration tests cover it in-process
     # a sweep on worker processes, like test_experiments' phase diagram: slow set only
     pytest.param("phase_diagram.py", "binary fracture expected above", marks=pytest.mark.slow),
 ])
@@ -22,6 +22,7 @@ def test_example_runs(tmp_path, script, expect):
     assert expect in out.stdout
 
 
+@pytest.mark.slow  # a subprocess running the quickstart (3 s)
 def test_quickstart_shows_feynman_and_binary_fracture(tmp_path):
     out = subprocess.run([sys.executable, str(EXAMPLES / "quickstart.py")], capture_output=True,
                          text=True, cwd=tmp_path, timeout=600)

@@ -20,6 +20,7 @@ def phase_table(tmp_path_factory):
                      workers=2, progress=False)
 
 
+@pytest.mark.slow  # a 2-worker phase diagram (8 s)
 def test_phase_diagram_binary_at_large_twist_and_theory_line_separates(phase_table):
     table = phase_table
     assert (table["status"] == "ok").all()
@@ -47,6 +48,7 @@ def test_phase_diagram_binary_at_large_twist_and_theory_line_separates(phase_tab
     assert diagram["count"].sum() == len(table)
 
 
+@pytest.mark.slow  # a quench sweep (4 s); test_protocols covers the quench in the default set
 def test_quench_sweep_fragment_number_grows_with_speed(tmp_path):
     # the sweep machinery with the paper's fracture model and mesh (fast); the converged quench
     # is tested in test_fracture_model.py

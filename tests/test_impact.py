@@ -53,3 +53,39 @@ def test_impact_refuses_speeds_past_a_tenth_of_the_wave_speed():
         Impact(MAT, 0.2 * MAT.axial_wave_speed).run()
     with pytest.raises(rb.ParameterError, match="drive must be one of"):
         Impact(MAT, 10.0, drive="sideways").run()
+
+
+def test_measured_buckling_wavelength_follows_gladden_and_converges():
+    # the wavelength the dynamics picks out of a white straightness error, measured at the first
+    # crack, is the fastest-growing one of theory, ~ V^(-1/2), and the same on two meshes
+    from rodbreak.impact import measured_buckling_wavelength
+
+    measured = {}
+    for speed, duration in ((30.0, 200e-6), (100.0, 55e-6)):
+        theory_wavelength = float(theory.buckling_wavelength(MAT, theory.impact_load(MAT, speed)))
+        runs = [Impact(MAT, speed, min_fragment_length=4e-3, seed=0, n_elements=n, duration=duration).run()
+                for n in (600, 1200)]
+        coarse, fine = (measured_buckling_wavelength(r) for r in runs)
+        assert coarse == pytest.approx(fine, rel=0.01)
+        assert fine == pytest.approx(theory_wavelength, rel=0.1)
+        assert runs[0].events[0].time == pytest.approx(runs[1].events[0].time, rel=0.01)
+        measured[speed] = fine
+    exponent = math.log(measured[100.0] / measured[30.0]) / math.log(100.0 / 30.0)
+    assert exponent == pytest.approx(-0.5, abs=0.1)
+
+
+def test_impact_exponent_fits_the_per_speed_means_where_the_length_is_defined():
+    import pandas as pd
+
+    from rodbreak.impact import impact_exponent
+
+    speeds = np.repeat([20.0, 40.0, 80.0], 2)
+    wavelength = 0.1 * speeds ** -0.5 * np.tile([0.95, 1.05], 3)
+    table = pd.DataFrame({"speed_m_s": np.append(speeds, 10.0), "n_fragments": [3] * 6 + [1],
+                          "measured_buckling_wavelength_m": np.append(wavelength, np.nan)})
+    fit = impact_exponent(table, "measured_buckling_wavelength_m")
+    assert fit.exponent == pytest.approx(-0.5, abs=1e-9)   # the unbroken, unmeasured row is left out
+    with pytest.raises(rb.ParameterError, match="needs broken runs at >= 3 speeds"):
+        impact_exponent(table[table["speed_m_s"] != 80.0], "measured_buckling_wavelength_m")
+    with pytest.raises(rb.ParameterError, match="length must be a column"):
+        impact_exponent(table, "wavelength")

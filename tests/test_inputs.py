@@ -9,6 +9,7 @@ fails the run instead of stalling it.
 import faulthandler
 import json
 import math
+import os
 import string
 import time
 
@@ -20,6 +21,9 @@ from rodbreak import calibrate as cal
 from rodbreak import cli
 from rodbreak.material import ParameterError
 from rodbreak.units import check_expression, parse_integer, parse_quantity
+
+#: hypothesis examples a property test draws: more in the slow set
+EXAMPLES = 100 if os.environ.get("RODBREAK_SLOW") == "1" else 30
 
 #: the flags that keep a cascade run to milliseconds
 FAST_RUN = ("--fracture-model", "paper", "--duration", "1us")  # the paper model: 50 elements
@@ -331,7 +335,7 @@ def _shape_is_valid(payload):
     assert math.isfinite(payload["energy_j"]) and payload["n_elements"] == 50
 
 
-@settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=EXAMPLES, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(value=flag_values)
 def test_property_any_end_distance_flag(capfd, watchdog, value):
     result = rodbreak(capfd, "shape", "--json", "--elements", "50", f"--end-distance={value}")
@@ -381,7 +385,7 @@ def _run_is_valid(payload):
     assert payload["n_fragments"] >= 1
 
 
-@settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=EXAMPLES, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(document=documents)
 def test_property_any_config_document(capfd, tmp_path, watchdog, document):
     if isinstance(document, str):

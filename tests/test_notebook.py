@@ -42,6 +42,7 @@ def test_committed_notebook_matches_its_source():
     assert not any(cell.get("outputs") for cell in committed.cells)
 
 
+@pytest.mark.slow  # a Jupyter kernel runs the whole tour (7 s); the py/ipynb match stays in the default set
 def test_tour_runs_top_to_bottom_with_figures(tmp_path):
     need("jupytext", "nbclient", "nbformat", "ipykernel")
     import jupytext

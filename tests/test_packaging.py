@@ -59,6 +59,7 @@ def resolved_extra(name: str, seen: frozenset = frozenset()) -> set[str]:
 
 # --- the documentation site --------------------------------------------------------------------
 
+@pytest.mark.slow  # a full MkDocs build (4 s); the docs' coverage of commands, options and fields stays in the default set
 def test_docs_build_in_strict_mode(tmp_path):
     if importlib.util.find_spec("mkdocs") is None or importlib.util.find_spec("mkdocstrings") is None:
         pytest.skip('mkdocs and mkdocstrings are not installed: pip install -e ".[docs]"')
@@ -235,6 +236,7 @@ def test_rodbreak_imports_without_dask_or_pyarrow_and_never_asks_for_them():
     assert by_rodbreak == [], f"rodbreak imports optional modules at import time: {by_rodbreak}"
 
 
+@pytest.mark.slow  # a second interpreter; the test above checks the imports in the default set
 def test_importing_rodbreak_and_its_cli_loads_no_dask_distributed():
     # dask itself may be loaded by pint and pyarrow by pandas where they are installed (their own
     # optional imports); dask.distributed is loaded only by rodbreak's sweep code, and only on use

@@ -430,6 +430,7 @@ def test_loaded_equilibrium_follows_the_snap_past_a_loss_of_stability(d):
     assert np.max(run.energy("kinetic")) < 1e-18 * run.energy("elastic")[0]
 
 
+@pytest.mark.slow  # 4 s of continuation; the ladder tests cover branches in the default set
 def test_loading_path_continues_on_the_new_branch():
     # the snapped branch itself loses stability near D = 16.1 cm (N = 50) and the rod snaps again;
     # between the snaps the path follows the branch by continuation

@@ -197,6 +197,7 @@ def test_failing_point_is_recorded_and_the_others_finish(local_failing_sweep):
     assert len(pd.read_csv(out_dir / "results.csv")) == 8
 
 
+@pytest.mark.slow  # starts a local Dask cluster (3 s)
 @pytest.mark.filterwarnings("ignore:Port 8787 is already in use")
 def test_dask_cluster_gives_the_same_table_as_local_processes(local_failing_sweep, tmp_path, monkeypatch):
     distributed = pytest.importorskip("distributed")
@@ -263,6 +264,7 @@ def test_ctrl_c_stops_running_points_at_once_and_writes_the_partial_table(tmp_pa
     assert collect_results(out_dir)["status"].tolist() == table["status"].tolist()
 
 
+@pytest.mark.slow  # a worker pool is killed and rebuilt (8 s)
 def test_dead_worker_process_is_an_error_for_its_point_only(tmp_path):
     table = run_sweep(sweep_tasks.crashing_square, grid_points(x=range(4), sleep=[0.05]), tmp_path,
                       workers=2, progress=False)

@@ -206,6 +206,7 @@ def test_ctrl_c_in_any_command_is_exit_130_and_one_line(capfd, monkeypatch):
     assert err == ["rodbreak: interrupted; finished work is saved: rerun the same command to resume"]
 
 
+@pytest.mark.slow  # a subprocess sweep; test_sweep's Ctrl-C and SIGKILL tests cover stopping and resuming in the default set
 def test_sigint_stops_a_sweep_with_exit_130_and_a_rerun_completes_it(capfd, tmp_path):
     n = 120
     config = write_config(tmp_path, f'[grid]\nend_distance = "17cm:23cm:{n}"\n' + FAST)

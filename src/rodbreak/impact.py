@@ -7,9 +7,11 @@ V onto a held end ('struck', a rod dropped onto a plate) or both its ends are dr
 each other at V / 2 ('both'). The compression wave carries the stress sqrt(E rho) V
 (theory.impact_stress) at the axial wave speed; behind it the rod buckles, fastest at the
 wavelength 2 pi sqrt(2 EI / P) (theory.buckling_wavelength, P = A sqrt(E rho) V), and breaks
-where the bending stress reaches sigma_c. Fragment lengths then follow that wavelength,
-~ V^(-1/2), which here comes out of the dynamics: the minimum fragment length is set well below
-the fragments (impact_fragment_exponent fits the exponent over a sweep of V).
+where the bending stress reaches sigma_c. Gladden et al. measured that wavelength ~ V^(-1/2)
+and fragments near a half and a quarter of it. Here the wavelength is measured from the
+dynamics, the spectral peak of the lateral deflection when the first crack starts
+(measured_buckling_wavelength), and impact_exponent fits it, or any fragment length, as a power
+of V over a sweep.
 """
 
 from __future__ import annotations
@@ -27,6 +29,8 @@ from .fracture import critical_stress_value, fracture_model
 from .material import Material, ParameterError, require_nonnegative, require_positive
 from .resolution import EDGES_PER_WAVELENGTH, MAX_ELEMENTS, auto_time_step, resolve
 from .rod import Rod
+from scipy.signal import periodogram
+
 from .theory import buckling_growth_rate, buckling_wavelength, impact_load, impact_stress
 
 IMPACT_DRIVES = ("struck", "both")
@@ -38,6 +42,8 @@ DEFAULT_IMPERFECTION = 1e-6
 IMPERFECTION_WAVELENGTH_FRACTION = 0.25
 #: the default duration: the wave's round trip plus this many e-foldings of the fastest buckling mode
 GROWTH_FOLDS = 12
+#: the wavelength is measured only over a compressed stretch of at least this many theoretical wavelengths
+COMPRESSED_WAVELENGTHS = 3.0
 #: speeds accepted [m/s]: beyond a tenth of the axial wave speed the strain passes 10 %
 MAX_SPEED_FRACTION = 0.1
 
@@ -139,15 +145,61 @@ def default_duration(material: Material, speed: float) -> float:
     return 2.0 * material.length / material.axial_wave_speed + GROWTH_FOLDS / growth
 
 
+def measured_buckling_wavelength(result: CascadeResult) -> float | None:
+    """The rod's buckling wavelength [m] when its first crack starts (or at the end, unbroken), in
+    the lab as a camera sees it (along the compressed rod): the peak of the lateral deflection's
+    power spectrum (Hann window, zero-padded, parabolic peak) over the longest stretch compressed
+    by more than half the impact strain V / c, among wavelengths of at most half the stretch; None
+    where no stretch of COMPRESSED_WAVELENGTHS theoretical wavelengths is compressed or the rod
+    has not left the straight line."""
+    mat = result.initial.material
+    times = result.times
+    first = result.events[0].time if result.events else times[-1]
+    k = max(int(np.searchsorted(times, first, side="right")) - 1, 0)
+    s, keep = np.unique(result.arc_length, return_index=True)  # a crack's two vertices share s
+    x = result.positions[k][keep]
+    strain = np.linalg.norm(np.diff(x, axis=0), axis=1) / np.diff(s) - 1.0
+    speed = float(result.settings.speed)
+    start, stop = longest_run(strain < -0.5 * speed / mat.axial_wave_speed)
+    wavelength = float(buckling_wavelength(mat, impact_load(mat, speed)))
+    if s[stop] - s[start] < COMPRESSED_WAVELENGTHS * wavelength:
+        return None
+    lateral = (x[:, 1:] - result.positions[0][keep][:, 1:])[start:stop + 1]
+    if not np.any(lateral):
+        return None
+    spacing = float(np.mean(np.linalg.norm(np.diff(x[start:stop + 1], axis=0), axis=1)))  # as filmed: compressed
+    freq, power = periodogram(lateral, fs=1.0 / spacing, window="hann", nfft=8 * len(lateral),
+                              detrend="linear", axis=0)
+    power = power.sum(axis=1)
+    lowest = max(int(np.searchsorted(freq, 2.0 / (spacing * len(lateral)))), 1)  # two waves in the stretch
+    i = int(np.argmax(power[lowest:-1])) + lowest
+    lo, mid, hi = np.log(power[i - 1:i + 2] + 1e-300)
+    curvature = lo - 2.0 * mid + hi
+    shift = 0.5 * (lo - hi) / curvature if curvature < 0 else 0.0
+    return float(1.0 / (freq[i] + shift * (freq[1] - freq[0])))
+
+
+def longest_run(mask: np.ndarray) -> tuple[int, int]:
+    """(first, last + 1) edge indices of the longest run of True in mask (E,) as vertex indices (0, 0 if none)."""
+    padded = np.concatenate(([False], mask, [False])).astype(np.int8)
+    edges = np.flatnonzero(np.diff(padded))
+    if edges.size == 0:
+        return 0, 0
+    starts, stops = edges[0::2], edges[1::2]
+    j = int(np.argmax(stops - starts))
+    return int(starts[j]), int(stops[j])
+
+
 def impact_summary(result: CascadeResult) -> dict:
     """The JSON summary of an impact run: speed, the impact stress and buckling wavelength of
-    theory, fragment count and lengths (mean, median, smallest), crack times."""
+    theory, the wavelength measured at the first crack, fragment count and lengths (mean, median, smallest), crack times."""
     mat = result.initial.material
     speed = float(result.settings.speed)
     lengths = result.fragment_lengths
     load = float(impact_load(mat, speed))
     return {"speed_m_s": speed, "impact_stress_pa": float(impact_stress(mat, speed)),
             "buckling_wavelength_m": float(buckling_wavelength(mat, load)),
+            "measured_buckling_wavelength_m": measured_buckling_wavelength(result),
             "n_fragments": int(result.n_fragments),
             "fragment_lengths_m": [float(x) for x in lengths],
             "mean_fragment_length_m": float(np.mean(lengths)),
@@ -170,15 +222,18 @@ def impact_sweep(material: Material, speeds, samples: int = 3, seed: int = 0, **
     return pd.DataFrame(rows)
 
 
-def impact_fragment_exponent(table: pd.DataFrame, length: str = "mean_fragment_length_m") -> PowerLawFit:
-    """Fit of the fragment length against speed, length = a V^p, on the per-speed means of the
-    broken runs (weighted by their standard errors where each speed has several): p with its
-    standard error, to compare with Gladden et al.'s -1/2."""
-    broken = table[table["n_fragments"] >= 2]
+def impact_exponent(table: pd.DataFrame, length: str = "mean_fragment_length_m") -> PowerLawFit:
+    """Fit of a length column [m] of impact runs against speed, length = a V^p, on the per-speed
+    means of the broken runs where it is defined (weighted by their standard errors where each
+    speed has several): p with its standard error, to compare with Gladden et al.'s -1/2. The
+    length is a fragment length or measured_buckling_wavelength_m."""
+    if length not in table:
+        raise ParameterError(f"length must be a column of the table, got {length!r}")
+    broken = table[(table["n_fragments"] >= 2) & np.isfinite(pd.to_numeric(table[length], errors="coerce"))]
     groups = broken.groupby("speed_m_s")[length]
     means, counts = groups.mean(), groups.count()
     if len(means) < 3:
-        raise ParameterError(f"an exponent needs broken runs at >= 3 speeds, got {len(means)}")
+        raise ParameterError(f"an exponent of {length} needs broken runs at >= 3 speeds, got {len(means)}")
     errors = groups.std(ddof=1) / np.sqrt(counts)
     weighted = bool(np.all(counts >= 2) and np.all(errors > 0))
     return fit_power_law(means.index.to_numpy(), means.to_numpy(),
@@ -186,4 +241,5 @@ def impact_fragment_exponent(table: pd.DataFrame, length: str = "mean_fragment_l
 
 
 __all__ = ["Impact", "IMPACT_DRIVES", "impact_resolution", "impact_summary", "impact_sweep",
-           "impact_fragment_exponent", "straight_imperfect_rod", "default_duration"]
+           "impact_exponent", "measured_buckling_wavelength", "straight_imperfect_rod",
+           "default_duration"]

@@ -271,8 +271,8 @@ def run_point(params: dict) -> dict:
         from .impact import impact_summary
 
         extra = {k: v for k, v in impact_summary(result).items()
-                 if k in ("impact_stress_pa", "buckling_wavelength_m", "mean_fragment_length_m",
-                          "median_fragment_length_m")}
+                 if k in ("impact_stress_pa", "buckling_wavelength_m", "measured_buckling_wavelength_m",
+                          "mean_fragment_length_m", "median_fragment_length_m")}
     return {**extra, "n_fragments": result.n_fragments,
             "smallest_fragment_m": float(lengths.min()),
             "fragment_lengths_m": [float(x) for x in lengths],

@@ -154,7 +154,7 @@ def _one_impact(ctx, speed: float, seed: int, settings: dict, figure, as_json: b
 def _impact_sweep(ctx, speeds, samples: int, seed: int, settings: dict, out: Path, workers,
                   scheduler, figure, as_json: bool) -> dict:
     """Impact runs over speeds x samples as a resumable sweep in out, the exponent fit and its figure."""
-    from ..impact import impact_fragment_exponent
+    from ..impact import impact_exponent
     from ..io import write_table
     from ..sweep import ensemble_points, run_sweep
 
@@ -166,15 +166,30 @@ def _impact_sweep(ctx, speeds, samples: int, seed: int, settings: dict, out: Pat
         table = run_sweep("rodbreak.protocols:run_point", points, out, workers=workers,
                           scheduler=scheduler, progress=False)
     ok = table[table["status"] == "ok"]
-    fit = impact_fragment_exponent(ok)
+    fit = impact_exponent(ok)
+    wavelength_fit = _wavelength_fit(ok)
     summary = {"speeds_m_s": [float(v) for v in speeds], "runs": int(len(ok)),
                "exponent": fit.exponent, "exponent_stderr": fit.exponent_stderr,
+               "wavelength_exponent": None if wavelength_fit is None else wavelength_fit.exponent,
+               "wavelength_exponent_stderr": None if wavelength_fit is None else wavelength_fit.exponent_stderr,
                "gladden_exponent": -0.5, "table": str(out / "results.csv")}
-    by_speed = ok.groupby("speed_m_s")[["n_fragments", "mean_fragment_length_m"]].mean().reset_index()
+    by_speed = ok.groupby("speed_m_s")[["n_fragments", "mean_fragment_length_m",
+                                        "measured_buckling_wavelength_m"]].mean().reset_index()
     summary["by_speed"] = str(write_table(by_speed, out / "impact_by_speed.csv"))
     if figure is not None:
         from ..plots import save_figure
         from ..plots.impact import plot_impact_scaling
 
-        summary["figure"] = str(save_figure(plot_impact_scaling(ok, fit), figure)[0])
+        summary["figure"] = str(save_figure(plot_impact_scaling(ok, fit, wavelength_fit), figure)[0])
     return summary
+
+
+def _wavelength_fit(table):
+    """The measured buckling wavelength's power law in V, None where fewer than 3 speeds have one."""
+    from ..impact import impact_exponent
+    from ..material import ParameterError
+
+    try:
+        return impact_exponent(table, "measured_buckling_wavelength_m")
+    except ParameterError:
+        return None

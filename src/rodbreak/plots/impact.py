@@ -1,5 +1,5 @@
-"""The figure of an impact sweep: fragment lengths against the impact speed, with the fitted
-power law and Gladden et al.'s V^(-1/2)."""
+"""The figure of an impact sweep: fragment lengths and half the measured buckling wavelength
+against the impact speed, with the fitted power laws and Gladden et al.'s V^(-1/2)."""
 
 from __future__ import annotations
 
@@ -9,10 +9,11 @@ from matplotlib.figure import Figure
 from .drawing import new_figure
 
 
-def plot_impact_scaling(table, fit=None, *, figsize: tuple[float, float] = (6.0, 4.5),
-                        dpi: float = 120) -> Figure:
+def plot_impact_scaling(table, fit=None, wavelength_fit=None, *,
+                        figsize: tuple[float, float] = (6.0, 4.5), dpi: float = 120) -> Figure:
     """Mean fragment length [cm] of each run (dots) and per speed (squares) against the impact
-    speed V [m/s], log-log, with the buckling wavelength of theory / 2 (dashed), the fit a V^p
+    speed V [m/s], log-log, with the buckling wavelength of theory / 2 (dashed), half the
+    measured one (triangles, where the table has it), the fits a V^p of both
     (analysis.PowerLawFit, if given) and a V^(-1/2) line through the middle speed (dotted)."""
     fig = new_figure(figsize, dpi)
     ax = fig.subplots()
@@ -27,6 +28,15 @@ def plot_impact_scaling(table, fit=None, *, figsize: tuple[float, float] = (6.0,
         theory = table.groupby("speed_m_s")["buckling_wavelength_m"].first()
         ax.plot(theory.index, theory.to_numpy() * 50, linestyle="--", color="grey",
                 label="half the fastest buckling wavelength")
+    if "measured_buckling_wavelength_m" in table:
+        measured = broken.dropna(subset=["measured_buckling_wavelength_m"])
+        ax.plot(measured["speed_m_s"], measured["measured_buckling_wavelength_m"] * 50,
+                linestyle="none", marker="^", color="C1", alpha=0.7,
+                label="half the measured buckling wavelength")
+    if wavelength_fit is not None:
+        ax.plot(speeds, wavelength_fit.prefactor * (speeds / wavelength_fit.reference_x)
+                ** wavelength_fit.exponent * 50, color="C1",
+                label=f"wavelength fit: V^({wavelength_fit.exponent:.2f} ± {wavelength_fit.exponent_stderr:.2f})")
     if fit is not None:
         ax.plot(speeds, fit.prefactor * (speeds / fit.reference_x) ** fit.exponent * 100, color="C3",
                 label=f"fit: V^({fit.exponent:.2f} ± {fit.exponent_stderr:.2f})")
