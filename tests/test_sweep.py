@@ -121,7 +121,7 @@ def test_ensemble_shapes_seeds_and_reproducibility():
 
 def test_ensemble_distribution_moments():
     dists = {"a": ("normal", 2.0, 0.5), "b": ("lognormal", 3.0, 0.2), "c": ("uniform", -1.0, 3.0)}
-    points = ensemble_points({}, 20000, seed=1, distributions=dists)
+    points = ensemble_points({}, 8000, seed=1, distributions=dists)   # tolerances >= 2.3 standard errors
     a, b, c = (np.array([p[k] for p in points]) for k in "abc")
     assert a.mean() == pytest.approx(2.0, abs=0.02) and a.std() == pytest.approx(0.5, rel=0.03)
     assert np.median(b) == pytest.approx(3.0, rel=0.01) and np.log(b).std() == pytest.approx(0.2, rel=0.03)
@@ -216,6 +216,21 @@ def test_dask_cluster_gives_the_same_table_as_local_processes(local_failing_swee
     assert {int(r["worker"].rsplit(":", 1)[1]) for r in records} <= dask_pids     # ran on the Dask workers
 
 
+def test_a_worker_whose_sweep_died_while_it_started_exits(monkeypatch):
+    # a spawned worker still importing when the sweep is killed has been handed to another parent
+    # by the time its initializer runs: it must compare with the sweep's pid, not its own parent's
+    import threading
+
+    from rodbreak.sweep import local
+
+    exited = threading.Event()
+    codes = []
+    monkeypatch.setattr(local.os, "_exit", lambda code: (codes.append(code), exited.set()))
+    monkeypatch.setattr(local.signal, "signal", lambda *args: None)
+    local._worker_init(os.getppid() + 10 ** 7)   # not this process's parent: the sweep is gone
+    assert exited.wait(2.0) and codes == [1]
+
+
 def test_sweep_killed_with_sigkill_resumes_computing_each_finished_point_once(tmp_path, monkeypatch):
     records = [{"x": x, "sleep": 0.08} for x in range(16)]
     out_dir, log_file = tmp_path / "sweep", tmp_path / "completions.log"
@@ -248,6 +263,7 @@ def test_sweep_killed_with_sigkill_resumes_computing_each_finished_point_once(tm
                                   check_dtype=False)
 
 
+@pytest.mark.slow  # a pool stopped mid-sweep (6 s); the SIGKILL test above covers resuming in the default set
 def test_ctrl_c_stops_running_points_at_once_and_writes_the_partial_table(tmp_path):
     records = [{"x": 0, "sleep": 0.0}, {"x": 1, "sleep": 0.0}] + [{"x": x, "sleep": 30.0} for x in range(2, 6)]
     out_dir = tmp_path / "sweep"

@@ -35,10 +35,11 @@ def run_inline(todo: list[tuple[str, dict]], path: str, retries: int, on_record:
         on_record(key, params, execute(params, path, retries))
 
 
-def _worker_init() -> None:
-    """Worker start: ignore Ctrl-C (the sweep stops the workers) and exit if the sweep process dies."""
+def _worker_init(parent: int) -> None:
+    """Worker start: ignore Ctrl-C (the sweep stops the workers) and exit if the sweep process
+    (pid parent, taken in the sweep: a worker still importing when the sweep died has already
+    been handed to another parent) dies."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    parent = os.getppid()
 
     def exit_when_orphaned() -> None:
         while os.getppid() == parent:
@@ -51,7 +52,7 @@ def _worker_init() -> None:
 def _new_pool(workers: int) -> cf.ProcessPoolExecutor:
     """A pool of spawned worker processes (no fork: safe with threads and numba/OpenMP in the parent)."""
     return cf.ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
-                                  initializer=_worker_init)
+                                  initializer=_worker_init, initargs=(os.getpid(),))
 
 
 def _stop_pool(pool: cf.ProcessPoolExecutor) -> None:
