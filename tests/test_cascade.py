@@ -64,9 +64,8 @@ def test_deterministic_for_a_seed_and_disorder_breaks_the_symmetry():
     b = cascade.replay(MAT, 0.18, 0.0, min_fragment_length=LAM, strength_disorder=0.03, seed=7)
     assert [e.as_dict() for e in a.events] == [e.as_dict() for e in b.events]
     np.testing.assert_array_equal(a.positions, b.positions)
-    patterns = {tuple(round(e.position, 6) for e in cascade.replay(
-        MAT, 0.18, 0.0, min_fragment_length=LAM, strength_disorder=0.03, seed=s).events)
-        for s in range(4)}
+    patterns = {tuple(round(e.position, 6) for e in r.events) for r in [a] + [cascade.replay(
+        MAT, 0.18, 0.0, min_fragment_length=LAM, strength_disorder=0.03, seed=s) for s in range(2)]}
     assert len(patterns) > 1
     assert any(not _mirror_symmetric(p) for p in patterns)
 

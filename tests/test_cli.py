@@ -149,7 +149,7 @@ def test_sweep_resumes_and_phase_diagram_and_quench(run_json, tmp_path):
     # model's physics is tested in test_cascade and test_experiments
     config.write_text('protocol = "twist"\n[grid]\ntwist = "0deg:300deg:3"\nend_distance = ["19cm", "22.5cm"]\n'
                       '[fixed]\nmin_fragment_length = "3cm"\nfracture_model = "paper"\n')
-    first = run_json("sweep", config, "--out", tmp_path / "sweep", "--workers", "2")
+    first = run_json("sweep", config, "--out", tmp_path / "sweep", "--workers", "1")   # pools: test_sweep
     assert first["points"] == 6 and first["errors"] == 0
     stamp = (tmp_path / "sweep" / "results.csv").read_text()
     second = run_json("sweep", config, "--out", tmp_path / "sweep", "--workers", "1")

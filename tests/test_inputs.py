@@ -23,7 +23,7 @@ from rodbreak.material import ParameterError
 from rodbreak.units import check_expression, parse_integer, parse_quantity
 
 #: hypothesis examples a property test draws: more in the slow set
-EXAMPLES = 100 if os.environ.get("RODBREAK_SLOW") == "1" else 30
+EXAMPLES = 100 if os.environ.get("RODBREAK_SLOW") == "1" else 20
 
 #: the flags that keep a cascade run to milliseconds
 FAST_RUN = ("--fracture-model", "paper", "--duration", "1us")  # the paper model: 50 elements

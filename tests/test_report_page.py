@@ -205,6 +205,7 @@ def test_page_loads_in_chromium_without_errors(run_folder, tmp_path):
     assert grey.std() > 0.05 and (grey < 0.5).mean() > 0.002  # text and figures, not a blank page
 
 
+@pytest.mark.slow  # a second browser run (2 s); the page and its check load in the default set
 def test_browser_check_reports_broken_media(run_folder, tmp_path):
     (run_folder / "phase_diagram" / "phase_diagram.png").write_bytes(b"not a png")
     (run_folder / "cascades" / "cascade_0deg.mp4").write_bytes(b"not a movie")

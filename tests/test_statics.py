@@ -409,7 +409,8 @@ def reduced_hessian_is_positive_definite(eq):
     return np.linalg.eigvalsh(0.5 * (h + h.T))[0]
 
 
-@pytest.mark.parametrize("d", [0.16, 0.164, 0.168])
+@pytest.mark.parametrize("d", [pytest.param(0.16, marks=pytest.mark.slow), 0.164,
+                               pytest.param(0.168, marks=pytest.mark.slow)])  # one in the default set
 def test_loaded_equilibrium_follows_the_snap_past_a_loss_of_stability(d):
     # at 355 deg the near-planar branch loses stability at D = 16.9 cm (N = 50): the softest
     # eigenvalue of the Hessian goes through zero; past it Newton either fails or lands on the
