@@ -21,6 +21,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 import pandas as pd
+from scipy.signal import periodogram
 
 from .analysis import PowerLawFit, fit_power_law
 from .boundary import Pinned
@@ -29,8 +30,6 @@ from .fracture import critical_stress_value, fracture_model
 from .material import Material, ParameterError, require_nonnegative, require_positive
 from .resolution import EDGES_PER_WAVELENGTH, MAX_ELEMENTS, auto_time_step, resolve
 from .rod import Rod
-from scipy.signal import periodogram
-
 from .theory import buckling_growth_rate, buckling_wavelength, impact_load, impact_stress
 
 IMPACT_DRIVES = ("struck", "both")
@@ -149,7 +148,8 @@ def measured_buckling_wavelength(result: CascadeResult) -> float | None:
     """The rod's buckling wavelength [m] when its first crack starts (or at the end, unbroken), in
     the lab as a camera sees it (along the compressed rod): the peak of the lateral deflection's
     power spectrum (Hann window, zero-padded, parabolic peak) over the longest stretch compressed
-    by more than half the impact strain V / c, among wavelengths of at most half the stretch; None
+    by more than a quarter of the impact strain V / c (each half of a rod driven at both ends
+    carries half of it until the waves meet), among wavelengths of at most half the stretch; None
     where no stretch of COMPRESSED_WAVELENGTHS theoretical wavelengths is compressed or the rod
     has not left the straight line."""
     mat = result.initial.material
@@ -160,7 +160,7 @@ def measured_buckling_wavelength(result: CascadeResult) -> float | None:
     x = result.positions[k][keep]
     strain = np.linalg.norm(np.diff(x, axis=0), axis=1) / np.diff(s) - 1.0
     speed = float(result.settings.speed)
-    start, stop = longest_run(strain < -0.5 * speed / mat.axial_wave_speed)
+    start, stop = longest_run(strain < -0.25 * speed / mat.axial_wave_speed)
     wavelength = float(buckling_wavelength(mat, impact_load(mat, speed)))
     if s[stop] - s[start] < COMPRESSED_WAVELENGTHS * wavelength:
         return None
@@ -180,7 +180,7 @@ def measured_buckling_wavelength(result: CascadeResult) -> float | None:
 
 
 def longest_run(mask: np.ndarray) -> tuple[int, int]:
-    """(first, last + 1) edge indices of the longest run of True in mask (E,) as vertex indices (0, 0 if none)."""
+    """The first and last vertex (i, j) of the longest run of True edges in mask (E,), edges i..j-1; (0, 0) if none."""
     padded = np.concatenate(([False], mask, [False])).astype(np.int8)
     edges = np.flatnonzero(np.diff(padded))
     if edges.size == 0:
@@ -192,7 +192,8 @@ def longest_run(mask: np.ndarray) -> tuple[int, int]:
 
 def impact_summary(result: CascadeResult) -> dict:
     """The JSON summary of an impact run: speed, the impact stress and buckling wavelength of
-    theory, the wavelength measured at the first crack, fragment count and lengths (mean, median, smallest), crack times."""
+    theory, the wavelength measured at the first crack, fragment count and lengths (mean,
+    median, smallest), crack times."""
     mat = result.initial.material
     speed = float(result.settings.speed)
     lengths = result.fragment_lengths
