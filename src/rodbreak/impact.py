@@ -33,7 +33,7 @@ from .rod import Rod
 from .theory import buckling_growth_rate, buckling_wavelength, impact_load, impact_stress
 
 IMPACT_DRIVES = ("struck", "both")
-#: well below the fragments at up to 100 m/s for spaghetti (about 6 mm there) [m]
+#: the minimum fragment length of an impact [m]: the fragments follow it (README, "Axial impact")
 DEFAULT_MIN_FRAGMENT_LENGTH = 2e-3
 #: RMS of the initial straightness error [m]: what the buckling grows from
 DEFAULT_IMPERFECTION = 1e-6

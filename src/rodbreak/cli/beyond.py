@@ -92,7 +92,7 @@ def impact(
         "struck: the rod moves at V onto a held end (dropped onto a plate); both: both ends driven "
         "towards each other at V/2")),
     min_fragment_length: str = Opt("2mm", metavar="LENGTH", help=help_text(
-        "minimum fragment length lambda, well below the fragments, e.g. 2mm")),
+        "minimum fragment length lambda; the fragments follow it (README), e.g. 2mm")),
     imperfection: str = Opt("1um", metavar="LENGTH", help=help_text(
         "RMS of the initial straightness error the buckling grows from, e.g. 1um")),
     seed: int = Opt(1, metavar="SEED", help=help_text("random seed of the straightness error")),
@@ -106,24 +106,25 @@ def impact(
     workers: Optional[int] = Opt(None, metavar="N", help=help_text(WORKERS_HELP, "all cores")),
     scheduler: Optional[str] = Opt(None, metavar="ADDRESS", help=help_text(SCHEDULER_HELP, NO_SCHEDULER)),
     figure: Optional[Path] = Opt(None, metavar="FILE", help=help_text(
-        FIGURE_HELP + "; several speeds: fragment length against V")),
+        FIGURE_HELP + "; several speeds: fragment length and the measured buckling wavelength against V")),
     as_json: bool = Opt(False, "--json", metavar="", help=help_text(JSON_HELP)),
 ) -> None:
     """A straight rod struck axially at speed V: dynamic buckling, fracture and fragment lengths.
 
-    Over several speeds (--out) the fragment length is fitted as a power law of V, to compare with Gladden et al.'s -1/2.
-    JSON keys (README): one speed: n_fragments, mean_fragment_length_m, impact_stress_pa, ...; several: exponent, exponent_stderr, ..."""
+    Over several speeds (--out) the fragment length and the measured buckling wavelength are fitted as power laws of V, to compare with Gladden et al.'s -1/2.
+    JSON keys (README): one speed: n_fragments, measured_buckling_wavelength_m, impact_stress_pa, ...; several: exponent, wavelength_exponent, ..."""
+    from ..resolution import parse_elements
+    from .studies import at_least_one
+
     check_figure_path(figure)
     speeds = parse_range(speed, "speed", "--speed")
     settings = {"drive": drive,
                 "min_fragment_length": parse_quantity(min_fragment_length, "length", "--min-fragment-length"),
                 "imperfection": parse_quantity(imperfection, "length", "--imperfection"),
-                "fracture_model": fracture_model, "n_elements": elements, "material": material}
+                "fracture_model": fracture_model, "n_elements": parse_elements(elements), "material": material}
     if duration is not None:
         settings["duration"] = parse_quantity(duration, "time", "--duration")
-    if samples < 1:
-        raise UserError(f"--samples must be an integer >= 1, got {samples}")
-    if len(speeds) == 1 and samples == 1:
+    if at_least_one("--samples", samples) == 1 and len(speeds) == 1:
         summary = _one_impact(ctx, float(speeds[0]), seed, settings, figure, as_json)
     else:
         if out is None:
@@ -135,11 +136,9 @@ def impact(
 def _one_impact(ctx, speed: float, seed: int, settings: dict, figure, as_json: bool) -> dict:
     """One impact run's summary (impact.impact_summary), its cascade figure if asked for."""
     from ..impact import Impact, impact_summary
-    from ..resolution import parse_elements
 
     options = dict(settings)
     mat = preset(options.pop("material"))
-    options["n_elements"] = parse_elements(options["n_elements"])
     with feedback_for(ctx, as_json) as feedback:
         note_compiling(feedback, None)
         result = Impact(mat, speed, seed=seed, **options).run()
