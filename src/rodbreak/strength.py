@@ -80,12 +80,6 @@ class WeibullFit:
     n: int
     log_likelihood: float
 
-    def median_strength(self, length: float | None = None):
-        """Median strength [Pa] of a segment of length [m] (default the reference length), with its uncertainty."""
-        length = self.reference_length if length is None else length
-        return (self.scale * (length / self.reference_length) ** (-1.0 / self.modulus)
-                * math.log(2.0) ** (1.0 / self.modulus))
-
     def summary(self) -> dict:
         """Values and standard errors (JSON-able)."""
         return {"weibull_modulus": self.modulus.nominal_value, "weibull_modulus_stderr": self.modulus.std_dev,

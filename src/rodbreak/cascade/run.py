@@ -291,6 +291,12 @@ class _CascadeRun:
         if self.freeze_fragments:
             self.frozen_kinetic += _freeze_loose_pieces(self.state, self.bc)
 
+    def cut_openings(self) -> None:
+        """Cut every crack still running through its section (the run's end)."""
+        for opening in list(self.openings):
+            self.openings.remove(opening)
+            self._split(opening.vertex, float(opening.state[kernels.COH_WORK]), opening.event)
+
     def _snapshot(self) -> "_CascadeRun":
         """A copy of this run just after the first crack started, for the companion run behind C."""
         twin = copy.copy(self)
@@ -387,9 +393,7 @@ def run_cascade(rod: Rod, boundary, sigma_c, min_fragment_length: float, *,
     if progress is not None:
         progress(0.0, n_steps * dt)
     run.run(n_steps, True, stop_when_done)
-    for opening in list(run.openings):  # cracks still running through the section at the end
-        run.openings.remove(opening)
-        run._split(opening.vertex, float(opening.state[kernels.COH_WORK]), opening.event)
+    run.cut_openings()
     history = run.history()
     stress_hist = stress_profile(history.curvature, history.twist_density, mat, criterion)
     state = run.state
@@ -403,7 +407,8 @@ def run_cascade(rod: Rod, boundary, sigma_c, min_fragment_length: float, *,
         frozen_kinetic_energy=run.frozen_kinetic, criterion=criterion,
         settings=CascadeSettings(
             dt=dt, duration=duration, freeze_fragments=freeze_fragments,
-            strength_disorder=strength_disorder, weibull_modulus=weibull_modulus, seed=seed, n_elements=int(rod.n_elements),
+            strength_disorder=strength_disorder, weibull_modulus=weibull_modulus, seed=seed,
+            n_elements=int(rod.n_elements),
             edges_per_lambda=lam * rod.n_elements / mat.length, **model.summary(mat)))
 
 
@@ -419,9 +424,7 @@ def release_cut(rod: Rod, boundary, vertex: int, duration: float, dt: float,
                       dt, sample_every, require_nonnegative("opening_time", opening_time, "s"), False)
     run._crack(int(vertex), 0.0)
     run.run(n_steps, False, False)
-    for opening in list(run.openings):  # still opening at the end: cut then
-        run.openings.remove(opening)
-        run._split(opening.vertex, float(opening.state[kernels.COH_WORK]), opening.event)
+    run.cut_openings()
     return run.history(), run.state
 
 

@@ -41,6 +41,11 @@ LADDER_STEP = 0.036
 KEPT_LADDERS = 8
 
 
+def _solve_options(criterion: str) -> dict:
+    """The Newton settings every step of a loading path is solved with."""
+    return dict(tol=DEFAULT_TOL, max_iter=DEFAULT_MAX_ITER, criterion=criterion)
+
+
 def ladder_end_distance(length: float, k: int) -> float:
     """End distance [m] of step k of the canonical loading ladder of a rod of this length [m]."""
     return length * (1.0 - (math.sqrt(START_GAP) + k * LADDER_STEP) ** 2)
@@ -64,7 +69,7 @@ class LoadingLadders:
         self._ladders[key] = steps
         while len(self._ladders) > self.max_ladders:
             self._ladders.popitem(last=False)
-        solve = dict(tol=DEFAULT_TOL, max_iter=DEFAULT_MAX_ITER, criterion=criterion)
+        solve = _solve_options(criterion)
         while len(steps) <= k:
             d = ladder_end_distance(material.length, len(steps))
             if not steps:
@@ -101,7 +106,7 @@ def loaded_equilibrium(material: Material, end_distance: float, twist: float = 0
     ladders = LoadingLadders(1) if ladders is None else ladders
     try:
         steps = ladders.steps_above(material, twist, d, n_elements, criterion)
-        solve = dict(tol=DEFAULT_TOL, max_iter=DEFAULT_MAX_ITER, criterion=criterion)
+        solve = _solve_options(criterion)
         return _next_step(material, twist, steps, d, solve)
     except StaticsError:
         return equilibrium(material, d, twist, n_elements=n_elements, criterion=criterion)
@@ -348,7 +353,7 @@ def _untwisted_fracture(material: Material, sigma: float, criterion: str, n_elem
     low, high = d_star - UNTWISTED_BRACKET * length, d_star + UNTWISTED_BRACKET * length
     if low <= d_min or high >= NEARLY_STRAIGHT * length:
         return None
-    solve = dict(tol=DEFAULT_TOL, max_iter=DEFAULT_MAX_ITER, criterion=criterion)
+    solve = _solve_options(criterion)
     below = equilibrium(material, low, 0.0, n_elements=n_elements, **solve)
     above = equilibrium(material, high, 0.0, n_elements=n_elements, **solve)
     if not (below.peak_stress >= sigma > above.peak_stress and below.stable and above.stable):
@@ -388,7 +393,7 @@ def _ladder_fracture(material: Material, sigma: float, twist: float, criterion: 
     length = material.length
     if not (math.isfinite(d_min) and 0.0 < d_min < NEARLY_STRAIGHT * length):
         raise ParameterError(f"d_min must be in (0, {NEARLY_STRAIGHT:g} L = {NEARLY_STRAIGHT * length:g} m), got {d_min!r}")
-    solve = dict(tol=DEFAULT_TOL, max_iter=DEFAULT_MAX_ITER, criterion=criterion)
+    solve = _solve_options(criterion)
     steps: list[Equilibrium] = []
     k = 0
     while True:
