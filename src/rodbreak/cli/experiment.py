@@ -19,8 +19,6 @@ from .settings import (CONFIG_HELP, JSON_HELP, RUN_SETTINGS, SHAPE_SETTINGS, hel
 Opt = typer.Option
 
 
-
-
 def run(
     ctx: typer.Context,
     config: Optional[Path] = Opt(None, metavar="FILE", help=help_text(CONFIG_HELP)),
@@ -66,7 +64,8 @@ def run(
         crack_speed=crack_speed, incubation_time=incubation_time, material=material, length=length,
         radius=radius, density=density, youngs_modulus=youngs_modulus, poisson_ratio=poisson_ratio,
         twist_damping=twist_damping, criterion=criterion, seed=seed, strength_disorder=strength_disorder,
-        weibull_modulus=weibull_modulus, shape_disorder=shape_disorder, duration=duration, dt=dt, sample_interval=sample_interval,
+        weibull_modulus=weibull_modulus, shape_disorder=shape_disorder, duration=duration, dt=dt,
+        sample_interval=sample_interval,
         free_fragments=free_fragments), load_config(config))
     if settings["end-distance"] is not None and settings["critical-stress"] is not None:
         raise UserError("give --end-distance (replay a measured trial) or --critical-stress (predict), not both")
