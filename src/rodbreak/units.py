@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 import numbers
+import re
 import tokenize
 from functools import lru_cache
 from io import BytesIO
@@ -222,13 +223,103 @@ def _expression_tree(text: str, ureg):
         return None
 
 
+#: the pieces of a quantity text as pint reads them: numbers (ASCII digits; underscores caught to
+#: refuse them), unit names (letters, '%', the degree sign, superscript powers), operators, and
+#: anything else (a character pint would ignore or misread)
+_LEXEME = re.compile(r"""
+    (?P<space>\s+)
+  | (?P<number>(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9][0-9_]*)(?:[eE][+-]?[0-9][0-9_]*)?)
+  | (?P<name>[^\W\d]\w*|%|°|⁻?[⁰¹²³⁴-⁹]+)
+  | (?P<operator>\*\*|//|\+/-|[*/^()+\-·])
+  | (?P<other>.)
+""", re.VERBOSE | re.DOTALL)
+#: operators after which a number starts a new factor or term (after anything else pint would
+#: multiply the number silently: '19 MPa 3' is 57 MPa, '1 000 m' is 0 m)
+_BEFORE_NUMBER = frozenset(("*", "/", "**", "^", "(", "+", "-", "·"))
+
+
+def _lexemes(text: str) -> list[tuple[str, str, bool]]:
+    """(kind, text, spaced) of each piece of text but white space; spaced: white space before it."""
+    pieces, spaced = [], False
+    for match in _LEXEME.finditer(text):
+        if match.lastgroup == "space":
+            spaced = True
+            continue
+        pieces.append((match.lastgroup, match.group(), spaced))
+        spaced = False
+    return pieces
+
+
+def _comma_message(text: str, name: str) -> str:
+    """Why a quantity text with a comma is refused (pint drops commas: '19,5 MPa' is 195 MPa)."""
+    dropped = text.replace(",", "")
+    start = f"{name}: {shown(text)} has a comma, which pint drops (it would read {shown(dropped)})"
+    point = re.sub(r"(?<=\d),(?=\d)", ".", text)
+    decimal = text.count(",") == 1 and "." not in text and point != text  # '19,5 MPa'
+    thousands = re.search(r"\d,\d{3}(?!\d)", text) and not re.search(r",(?!\d{3}(?!\d))", text)  # '1,000'
+    if decimal and thousands:
+        return f"{start}: write a decimal point, {shown(point)}, or no thousands separator, {shown(dropped)}"
+    if decimal:
+        return f"{start}: write a decimal point: {shown(point)}"
+    if thousands:
+        return f"{start}: write no thousands separator: {shown(dropped)}"
+    return f"{start}: give one value, with a decimal point"
+
+
+def _unit_follows(pieces: list[tuple[str, str, bool]]) -> bool:
+    """Whether the pieces after a number '1' make it a unit's '1/...' ('1.68e4 1/s', '10 1/m')."""
+    return (len(pieces) >= 2 and pieces[0][1] == "/" and (pieces[1][0] == "name" or pieces[1][1] == "("))
+
+
+def check_text(text: str, name: str) -> None:
+    """Refuse a quantity or unit text that pint would read differently from what it says: a comma
+    (a decimal comma or a thousands separator: pint drops it), a character pint ignores ('19 MPa!',
+    '19 MPa;', '1 m.s'), a malformed number ('1.5.3 m' is 0.45 m, '1_0' is 10, '05' is 0), a number
+    beside another factor without an operator ('19 MPa 3' is 57 MPa, '2 1/2 m' is 1 m; '1.68e4 1/s'
+    is fine), a repeated unit ('5 %%'), floor division ('6 // 4 m') or an uncertainty ('+/-').
+    ParameterError naming name."""
+    if "," in text:
+        raise ParameterError(_comma_message(text, name))
+    pieces = _lexemes(text)
+    previous = None
+    for k, (kind, piece, spaced) in enumerate(pieces):
+        if kind == "other":
+            raise ParameterError(f"{name}: {shown(text)} has {piece!r}, which is no part of a number with "
+                                 f"units (pint would ignore or misread it)")
+        if kind == "operator" and piece in ("//", "+/-"):
+            what = "floor division" if piece == "//" else "an uncertainty: give the value alone"
+            raise ParameterError(f"{name}: {shown(text)} has {piece!r} ({what})")
+        if kind == "number":
+            if previous is not None and previous[0] == "number" and not spaced:
+                raise ParameterError(f"{name}: {shown(text)} has {shown(previous[1] + piece)}, which is not "
+                                     f"one number")
+            if previous is not None and previous[1] not in _BEFORE_NUMBER and not (
+                    piece == "1" and _unit_follows(pieces[k + 1:])):
+                raise ParameterError(f"{name}: {shown(text)} has the number {piece!r} after {previous[1]!r} "
+                                     f"without an operator (pint would multiply them): give one number and "
+                                     f"its units")
+            if "_" in piece:
+                raise ParameterError(f"{name}: {shown(text)} has {piece!r}: write the number without "
+                                     f"underscores")
+            if re.fullmatch(r"0[0-9]+", piece):
+                raise ParameterError(f"{name}: {shown(text)} has {piece!r}, a number with a leading zero, "
+                                     f"which pint reads as 0: write {piece.lstrip('0') or '0'!r}, or a "
+                                     f"decimal point")
+        if kind == "name" and previous == ("name", piece):
+            raise ParameterError(f"{name}: {shown(text)} repeats the unit {piece!r} (pint would read "
+                                 f"{piece}**2)")
+        previous = (kind, piece)
+
+
 def check_expression(text: str, name: str, ureg=None) -> None:
-    """Refuse, before pint evaluates it, a quantity or unit expression text that is over-long or whose
-    powers would be huge or non-finite (pint evaluates '9**9**9' exactly and hangs; '10**400 m'
+    """Refuse, before pint evaluates it, a quantity or unit expression text that is over-long, that
+    pint would read differently from what it says (check_text: '19,5 MPa' is 195 MPa to pint), or
+    whose powers would be huge or non-finite (pint evaluates '9**9**9' exactly and hangs; '10**400 m'
     overflows), tiny, or raise a unit beyond MAX_UNIT_EXPONENT: a ParameterError naming name."""
     text = str(text)
     if len(text) > MAX_TEXT:
         raise ParameterError(f"{name}: {shown(text)} is too long (more than {MAX_TEXT} characters)")
+    check_text(text, name)
     tree = _expression_tree(text, ureg if ureg is not None else registry())
     if tree is None:
         return
@@ -331,7 +422,41 @@ def parse_range(text: str, kind: str, name: str) -> list[float]:
             raise ParameterError(f"{name}: count must be an integer in [1, {MAX_RANGE_COUNT}], "
                                  f"got {shown(parts[2].strip())}")
         return [float(x) for x in np.linspace(start, stop, count)]
-    return [parse_quantity(p, kind, name) for p in text.split(",") if p.strip()]
+    pieces = [piece.strip() for piece in text.split(",") if piece.strip()]
+    check_list(text, pieces, kind, name)
+    return [parse_quantity(piece, kind, name) for piece in pieces]
+
+
+#: a plain number (no units), as a piece of a comma list
+_PLAIN_NUMBER = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
+
+
+def check_list(text: str, pieces: list[str], kind: str, name: str) -> None:
+    """Refuse a comma list text (split into pieces) that a decimal comma most likely broke: a piece
+    '05' after a digit ('0,05': 0 and 0?), or plain numbers (SI) beside numbers with units in a list
+    of a dimensional kind ('1,5mm/s' is 1 m/s and 5 mm/s). ParameterError naming name."""
+    raw = text.split(",")
+    for before, after in zip(raw, raw[1:]):
+        if re.search(r"[0-9]$", before) and re.match(r"0[0-9]", after):
+            pair = re.search(r"[0-9.]*$", before).group() + "," + re.match(r"[0-9]*", after).group()
+            thousands = len(pair.split(",")[1]) == 3 and "." not in pair
+            raise ParameterError(f"{name}: {shown(text)} has {shown(pair)}: a decimal comma? write a decimal point, "
+                                 f"{shown(pair.replace(',', '.'))}"
+                                 + (f", or no thousands separator, {shown(pair.replace(',', ''))}" if thousands else "")
+                                 + "; the values of a list are separated by commas")
+    if kind == "dimensionless":
+        return
+    plain = [piece for piece in pieces if _PLAIN_NUMBER.fullmatch(piece)]
+    if not plain or len(plain) == len(pieces):
+        return
+    fix = ""
+    for before, after in zip(raw, raw[1:]):
+        if re.fullmatch(r"\s*[+-]?[0-9]+", before) and re.match(r"[0-9]", after) \
+                and not _PLAIN_NUMBER.fullmatch(after.strip()):
+            fix = f"a decimal comma? write a decimal point, {shown(before.strip() + '.' + after.strip())}; else "
+            break
+    raise ParameterError(f"{name}: {shown(text)} mixes plain numbers ({', '.join(plain)}, read as "
+                         f"{DIMENSIONS[kind][0]}) with numbers with units: {fix}give every value its unit")
 
 
 def parse_setting(value, kind: str, name: str) -> object:
