@@ -22,16 +22,38 @@ from uncertainties import correlated_values, umath
 
 from .material import ParameterError, require_positive
 
-#: moduli accepted: m <= 0 is no distribution, m beyond 1000 is a fixed strength in all but name
-MAX_MODULUS = 1000.0
+#: Weibull moduli accepted, [MIN_MODULUS, MAX_MODULUS]. Measured brittle solids lie between about
+#: 2 (chalk, porous ceramics) and 50 (fine glass fibres); below 1 a joint's failure rate would fall
+#: as the stress rises and the spread of the strengths exceeds their mean (at m = 0.01 the rod's
+#: weakest joint is 1e-30 of sigma_c, nothing a rod is made of), and above 200 the strengths differ
+#: by under 1 % (coefficient of variation about 1.28 / m): a fixed strength in all but name
+MIN_MODULUS = 1.0
+MAX_MODULUS = 200.0
+
+#: relative spreads accepted by --strength-disorder, [0, MAX_STRENGTH_DISORDER]: the normal spread
+#: of the joint strengths is floored at sigma_c / 10 (strength_profile), and beyond 0.3 that floor
+#: (3 standard deviations below the mean) holds more than 0.1 % of the joints, so on a fine mesh the
+#: weakest joint is the floor itself, not the distribution asked for; a broad spread is a Weibull one
+MAX_STRENGTH_DISORDER = 0.3
 
 
 def check_modulus(modulus: float) -> float:
-    """The Weibull modulus m, in (0, MAX_MODULUS]."""
+    """The Weibull modulus m, in [MIN_MODULUS, MAX_MODULUS]."""
     m = float(modulus)
-    if not (math.isfinite(m) and 0.0 < m <= MAX_MODULUS):
-        raise ParameterError(f"weibull_modulus must be in (0, {MAX_MODULUS:g}], got {modulus!r}")
+    if not (math.isfinite(m) and MIN_MODULUS <= m <= MAX_MODULUS):
+        raise ParameterError(f"weibull_modulus (--weibull-modulus) must be in [{MIN_MODULUS:g}, {MAX_MODULUS:g}] "
+                             f"(brittle solids: about 2 to 50), got {modulus!r}")
     return m
+
+
+def check_strength_disorder(disorder: float) -> float:
+    """The relative spread of the joint strengths, in [0, MAX_STRENGTH_DISORDER]."""
+    d = float(disorder)
+    if not (math.isfinite(d) and 0.0 <= d <= MAX_STRENGTH_DISORDER):
+        raise ParameterError(f"strength_disorder (--strength-disorder) must be in [0, {MAX_STRENGTH_DISORDER:g}] "
+                             f"(a relative spread; its normal strengths are floored at sigma_c / 10, so a broader "
+                             f"spread is --weibull-modulus), got {disorder!r}")
+    return d
 
 
 def size_effect_scale(scale: float, modulus: float, length, reference_length: float) -> np.ndarray:
@@ -129,5 +151,6 @@ def fit_weibull(strengths, lengths=None, reference_length: float | None = None) 
     return WeibullFit(umath.exp(log_m), umath.exp(log_s), ref, int(stress.size), -float(best.fun))
 
 
-__all__ = ["WeibullFit", "check_modulus", "failure_probability", "fit_weibull",
-           "joint_segment_lengths", "size_effect_scale", "weibull_strengths", "MAX_MODULUS"]
+__all__ = ["WeibullFit", "check_modulus", "check_strength_disorder", "failure_probability", "fit_weibull",
+           "joint_segment_lengths", "size_effect_scale", "weibull_strengths", "MAX_MODULUS", "MIN_MODULUS",
+           "MAX_STRENGTH_DISORDER"]

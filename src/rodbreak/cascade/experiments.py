@@ -10,13 +10,13 @@ from dataclasses import replace
 import numpy as np
 
 from ..dynamics import check_history_memory
-from ..fracture import FractureModel
+from ..fracture import FractureModel, critical_stress_value, fracture_candidates
 from ..material import ParameterError, require_nonnegative, require_positive
 from ..resolution import resolve
 from ..rod import Rod
 
 from .result import CascadeResult
-from .run import check_seed, run_cascade
+from .run import check_seed, check_strength_options, joint_strengths, run_cascade, uniform_strength
 
 
 #: sine modes of the shape disorder (shortest wavelength 2 L / SHAPE_MODES, on every mesh)
@@ -24,6 +24,12 @@ SHAPE_MODES = 8
 
 #: second seed word of the shape disorder's random stream (the strengths use the seed alone)
 SHAPE_STREAM = 1
+
+#: how closely a predicted first fracture puts a joint at its own strength: D is found to 2e-10 L
+#: (statics.ROOT_XTOL), which moves the stress by about 4e-10 of itself, and the Newton solves (a
+#: shape disorder's relaxation among them) leave it uncertain by about 1e-9; the cascade starts
+#: with that joint's strength this fraction below the drawn one so that it breaks at t = 0
+FRACTURE_POINT_TOLERANCE = 1e-8
 
 
 def shape_imperfection(rod: Rod, amplitude: float, rng: np.random.Generator,
@@ -100,6 +106,7 @@ def replay(material, end_distance: float, twist: float = 0.0, *,
     lam = min_fragment_length_of(material, min_fragment_length)
     res = resolve(material, lam, n_elements, dt, fracture_model)
     check_run_size(res, options)
+    check_strength_options(options.get("strength_disorder", 0.0), options.get("weibull_modulus"))
     if material.critical_stress is not None:  # a twist past torsional yield breaks the rod unbent
         check_twist_below_yield(material, twist, material.critical_stress, criterion)
     eq = loaded_equilibrium(material, end_distance, twist, n_elements=res.n_elements, criterion=criterion,
@@ -120,12 +127,28 @@ def predict(material, twist: float = 0.0, *, critical_stress: float | None = Non
     """Predict an experiment: twist by Tw [rad], bend quasi-statically until the peak stress
     reaches sigma_c [Pa] (default the material's critical_stress), then the cascade; n_elements
     and dt default to a converged resolution (resolution.resolve); shape_disorder and ladders
-    as in replay."""
+    as in replay. With strength_disorder or weibull_modulus (options) the joints' strengths are
+    drawn first at the scale sigma_c (never rescaled; the result reports sigma_c as given), and
+    the rod breaks where the stress first reaches a joint's own strength (weakest_link_fracture)."""
     from ..statics import fracture_end_distance
 
     lam = min_fragment_length_of(material, min_fragment_length)
     res = resolve(material, lam, n_elements, dt, fracture_model)
     check_run_size(res, options)
+    disorder, modulus = check_strength_options(options.get("strength_disorder", 0.0),
+                                               options.get("weibull_modulus"))
+    if not uniform_strength(disorder, modulus):
+        sigma_c = critical_stress_value(critical_stress, material)
+        strengths, end_distance, eq = weakest_link_fracture(
+            material, sigma_c, twist, lam, res.n_elements, disorder, modulus, options.get("seed"),
+            criterion=criterion, ladders=ladders)
+        eq, shape = imperfect_equilibrium(eq, shape_disorder, options.get("seed"))
+        result = run_cascade(eq.rod, eq.boundary, sigma_c, lam, criterion=criterion, dt=res.dt,
+                             fracture_model=fracture_model, strengths=at_fracture(eq, strengths, lam),
+                             **options)
+        return replace(result, settings=replace(
+            result.settings, end_distance=end_distance, twist=twist, mode="predict", protocol="twist", **shape,
+            converged_n_elements=res.auto_n_elements))
     end_distance, eq = fracture_end_distance(material, critical_stress, twist, criterion=criterion,
                                              n_elements=res.n_elements, ladders=ladders)
     eq, shape = imperfect_equilibrium(eq, shape_disorder, options.get("seed"))
@@ -135,3 +158,40 @@ def predict(material, twist: float = 0.0, *, critical_stress: float | None = Non
         result.settings, end_distance=end_distance, twist=twist, mode="predict", protocol="twist", **shape,
         converged_n_elements=res.auto_n_elements))
 
+
+def weakest_link_fracture(material, sigma_c: float, twist: float, min_fragment_length: float,
+                          n_elements: int, strength_disorder: float = 0.0,
+                          weibull_modulus: float | None = None, seed: int | None = None, *,
+                          criterion: str = "paper", ladders=None):
+    """The first fracture of a rod whose joints have their own strengths: (strengths (M,) [Pa] to run
+    the cascade with, D [m], Equilibrium there). The strengths are drawn at the scale sigma_c [Pa]
+    on the mesh of n_elements as run_cascade draws them for this seed (joint_strengths), and the
+    rod is loaded at twist Tw [rad] along the canonical loading path until the stress first reaches
+    the own strength of a joint allowed to break (fracture_candidates with lambda [m]): max_i
+    stress_i / strength_i = 1 (statics.fracture_end_distance with strengths)."""
+    from ..statics import fracture_end_distance
+
+    straight = Rod.straight(material, n_elements)
+    strengths = joint_strengths(straight, sigma_c, strength_disorder, weibull_modulus, seed)
+    breakable = fracture_candidates(straight, min_fragment_length)
+    if not np.any(breakable):
+        raise ParameterError(f"min_fragment_length must be < L / 2 = {material.length / 2:g} m for the rod to "
+                             f"break at all, got {min_fragment_length:g} m")
+    end_distance, eq = fracture_end_distance(material, sigma_c, twist, criterion=criterion, n_elements=n_elements,
+                                             ladders=ladders, strengths=np.where(breakable, strengths, np.inf))
+    return strengths, end_distance, eq
+
+
+def at_fracture(eq, strengths: np.ndarray, min_fragment_length: float) -> np.ndarray:
+    """The strengths (M,) [Pa] to start a cascade with from eq, the predicted first fracture:
+    FRACTURE_POINT_TOLERANCE below the drawn ones, so that the joint at its strength breaks at t = 0;
+    ParameterError where no joint allowed to break is within that tolerance of its strength (a
+    shape disorder that relaxed onto another, less loaded branch)."""
+    ok = fracture_candidates(eq.rod, min_fragment_length)
+    load = float(np.max(np.where(ok, eq.stress / strengths, 0.0)))
+    if load < 1.0 - FRACTURE_POINT_TOLERANCE:
+        raise ParameterError(
+            f"shape_disorder (--shape-disorder) moved the rod onto another branch at D = {eq.end_distance:.6g} m "
+            f"where its most loaded joint is at {load:.6g} of its strength, off the predicted first fracture; "
+            "use a smaller shape disorder or another seed")
+    return strengths * (1.0 - FRACTURE_POINT_TOLERANCE)

@@ -21,13 +21,18 @@ from ..history import History, concatenate
 from ..material import ParameterError, require_nonnegative, require_positive
 from ..resolution import auto_time_step
 from ..rod import Rod
-from ..strength import check_modulus, joint_segment_lengths, weibull_strengths
+from ..strength import check_modulus, check_strength_disorder, joint_segment_lengths, weibull_strengths
 
 from .result import CascadeResult, CascadeSettings, FractureEvent
 
 
 #: memory the companion run behind C may use for its history [bytes]
 C_HISTORY_BYTES = 256 * 2 ** 20
+
+
+#: a joint on the point of fracture at t = 0 gets a strength this fraction below its stress, so
+#: that rounding in the compiled loop's stress cannot keep it from breaking in the first step
+BREAK_MARGIN = 1e-12
 
 
 @dataclass
@@ -56,6 +61,30 @@ def strength_profile(n_vertices: int, sigma_c: float, disorder: float,
     if disorder == 0.0:
         return np.full(n_vertices, sigma_c)
     return sigma_c * np.maximum(1.0 + disorder * rng.standard_normal(n_vertices), 0.1)
+
+
+def check_strength_options(strength_disorder: float, weibull_modulus: float | None) -> tuple[float, float | None]:
+    """(strength_disorder, weibull_modulus) checked: a relative spread in [0, 0.3], or a Weibull modulus, not both."""
+    strength_disorder = check_strength_disorder(strength_disorder)
+    if weibull_modulus is not None:
+        weibull_modulus = check_modulus(weibull_modulus)
+        if strength_disorder > 0.0:
+            raise ParameterError("give strength_disorder or weibull_modulus, not both")
+    return strength_disorder, weibull_modulus
+
+
+def uniform_strength(strength_disorder: float = 0.0, weibull_modulus: float | None = None) -> bool:
+    """Whether every joint has the strength sigma_c (no strength disorder, no Weibull strengths)."""
+    return not strength_disorder and weibull_modulus is None
+
+
+def joint_strengths(rod: Rod, sigma_c: float, strength_disorder: float = 0.0,
+                    weibull_modulus: float | None = None, seed: int | None = None) -> np.ndarray:
+    """Critical stress at each vertex of the rod's mesh (M,) [Pa] at the scale sigma_c [Pa], drawn
+    as run_cascade draws them for this seed (the same stream: a run is reproducible by its seed)."""
+    strength_disorder, weibull_modulus = check_strength_options(strength_disorder, weibull_modulus)
+    sigma_c = require_positive("sigma_c", sigma_c, "Pa")
+    return _strengths(rod, sigma_c, strength_disorder, weibull_modulus, np.random.default_rng(check_seed(seed)))
 
 
 def joint_stresses(rod: Rod, boundary, material, criterion: str) -> np.ndarray:
@@ -333,7 +362,8 @@ def run_cascade(rod: Rod, boundary, sigma_c, min_fragment_length: float, *,
                 strength_disorder: float = 0.0, seed: int | None = None, stop_when_done: bool = True,
                 fracture_model: "str | FractureModel | None" = None,
                 measure_C: bool = True, weibull_modulus: float | None = None,
-                progress: Callable[[float, float], None] | None = None) -> CascadeResult:
+                progress: Callable[[float, float], None] | None = None,
+                strengths: np.ndarray | None = None) -> CascadeResult:
     """Run the cascade from a loaded rod (copied) under its boundary conditions.
 
     sigma_c: critical stress [Pa] (float, or "replay": the rod's own peak stress, so that it
@@ -347,7 +377,10 @@ def run_cascade(rod: Rod, boundary, sigma_c, min_fragment_length: float, *,
     fracture.FractureModel (see fracture.py, section 3). Runs until no joint can break any more
     (stop_when_done) or for duration [s]; cracks still opening at the end are cut then.
     progress(time, duration) [s], if given, is called as the cascade starts and after each call
-    of the compiled loop (a chunk of steps, see dynamics.chunk_steps).
+    of the compiled loop (a chunk of steps, see dynamics.chunk_steps). strengths: the joints'
+    critical stresses (M,) [Pa] drawn already at the scale sigma_c (joint_strengths; the
+    weakest-link fracture point was found with them), used as they are; strength_disorder,
+    weibull_modulus and seed then only say how they were drawn.
     """
     code = criterion_code(criterion)
     criterion = criterion_name(code)
@@ -357,11 +390,11 @@ def run_cascade(rod: Rod, boundary, sigma_c, min_fragment_length: float, *,
         raise ParameterError(f"min_fragment_length must be in [0, length = {rod.material.length:g} m), got {lam:g} m")
     dt = check_time_step(rod, auto_time_step(rod.material, rod.n_elements, model) if dt is None else dt)
     duration = require_positive("duration", duration, "s")
-    strength_disorder = require_nonnegative("strength_disorder", strength_disorder)
-    if weibull_modulus is not None:
-        weibull_modulus = check_modulus(weibull_modulus)
-        if strength_disorder > 0.0:
-            raise ParameterError("give strength_disorder or weibull_modulus, not both")
+    strength_disorder, weibull_modulus = check_strength_options(strength_disorder, weibull_modulus)
+    if strengths is not None:
+        strengths = _given_strengths(strengths, rod.n_vertices)
+        if isinstance(sigma_c, str):
+            raise ParameterError("strengths go with a critical stress sigma_c, not with 'replay' (which scales them)")
     n_steps = int(round(duration / dt))
     sample_every = 1 if sample_interval is None else max(
         1, int(round(require_positive("sample_interval", sample_interval, "s") / dt)))
@@ -382,10 +415,11 @@ def run_cascade(rod: Rod, boundary, sigma_c, min_fragment_length: float, *,
         if not np.any(ok):
             raise ParameterError(f"min_fragment_length must be < L / 2 = {mat.length / 2:g} m for the rod to break at all, got {lam:g} m")
         nominal = float(np.max(np.where(ok, stresses / relative, 0.0)))
-        strength = nominal * relative * (1.0 - 1e-12)
+        strength = nominal * relative * (1.0 - BREAK_MARGIN)
     else:
         nominal = require_positive("sigma_c", sigma_c, "Pa")
-        strength = _strengths(state, nominal, strength_disorder, weibull_modulus, rng)
+        strength = (_strengths(state, nominal, strength_disorder, weibull_modulus, rng) if strengths is None
+                    else strengths)
 
     run = _CascadeRun(state, boundary, strength, lam, code, dt, sample_every,
                       model.opening_time(mat), freeze_fragments, model.averaging_time(), stresses,
@@ -410,6 +444,15 @@ def run_cascade(rod: Rod, boundary, sigma_c, min_fragment_length: float, *,
             strength_disorder=strength_disorder, weibull_modulus=weibull_modulus, seed=seed,
             n_elements=int(rod.n_elements),
             edges_per_lambda=lam * rod.n_elements / mat.length, **model.summary(mat)))
+
+
+def _given_strengths(strengths, n_vertices: int) -> np.ndarray:
+    """Per-vertex critical stresses (M,) [Pa] as given to run_cascade, checked: M values > 0 (inf: unbreakable)."""
+    out = np.array(strengths, dtype=float)
+    if out.shape != (n_vertices,) or not np.all(out > 0.0):
+        raise ParameterError(f"strengths must be {n_vertices} critical stresses > 0 Pa (one per vertex), "
+                             f"got shape {out.shape}")
+    return out
 
 
 def release_cut(rod: Rod, boundary, vertex: int, duration: float, dt: float,

@@ -11,7 +11,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from .. import fracture
-from ..elastica import solve_max_curvature
+from ..elastica import solve_end_distance, solve_max_curvature
 from ..material import Material, ParameterError
 from ..rod import Rod
 
@@ -33,6 +33,9 @@ UNTWISTED_BRACKET = 2e-3
 #: to about 1e-10 of itself (solver tolerance), below which a root find chases noise
 ROOT_XTOL = 1e-10
 CONTINUATION_MAX_ITER = 50   # Newton iterations from a path's predictor before its branch counts as lost
+#: steps, evenly spaced in s = sqrt(1 - D / L), on which the elastica is scanned for the first D where
+#: a joint reaches its own strength (_untwisted_weakest_link) before brentq refines it
+ELASTICA_SCAN_STEPS = 64
 #: the canonical loading ladder of twisted rods: steps evenly spaced by LADDER_STEP in
 #: s = sqrt(1 - D / L) from s = sqrt(START_GAP) (16 steps down to D = 2 L / 3); a D is reached
 #: from the ladder's steps above it, so its equilibrium does not depend on the Ds loaded before
@@ -249,7 +252,7 @@ def loading_path(material: Material, twist: float = 0.0, end_distances=None,
                 # last two steps); no root to refine across the jump, the snapped state stands
                 found = eq
             else:
-                found = _refine_fracture(material, twist, stop_at_stress, eq, previous,
+                found = _refine_fracture(material, twist, _PeakStress(stop_at_stress), eq, previous,
                                          n_elements, solve)
             steps.append(found)
             return LoadingPath(twist, criterion, stop_at_stress, steps, found)
@@ -306,31 +309,82 @@ def _next_step(material: Material, twist: float, steps: list, end_distance: floa
     return _snap(material, twist, end_distance, eq.rod, solve)
 
 
-def _refine_fracture(material: Material, twist: float, sigma: float, below: Equilibrium,
-                     above: Equilibrium | None, n_elements: int | None, solve: dict) -> Equilibrium:
-    """Equilibrium at the D between above (stress < sigma) and below (>= sigma) where the peak stress equals sigma [Pa]."""
+@dataclass(frozen=True)
+class _PeakStress:
+    """The fracture point of a rod of uniform strength sigma [Pa]: where its peak stress reaches sigma."""
+
+    sigma: float
+
+    def excess(self, eq: Equilibrium) -> float:
+        """Peak stress minus sigma [Pa]: >= 0 where the rod breaks."""
+        return eq.peak_stress - self.sigma
+
+    def scale(self, eq: Equilibrium) -> float:
+        """The sigma_c [Pa] at which eq is on the point of fracture: its peak stress."""
+        return eq.peak_stress
+
+    #: what scale() is, for messages
+    what = "the peak stress"
+    #: whether a refined fracture point is the state nearest the root on its breaking side (else at the root)
+    reached = False
+
+
+@dataclass(frozen=True, eq=False)
+class _WeakestLink:
+    """The fracture point of a rod whose joints have their own strengths (M,) [Pa], drawn at the scale
+    sigma [Pa] (inf where a joint may not break): where the stress first reaches a joint's own
+    strength, max_i stress_i / strength_i = 1 (the weakest link under this load)."""
+
+    sigma: float
+    strengths: np.ndarray
+
+    def load(self, eq: Equilibrium) -> float:
+        """max_i stress_i / strength_i of an equilibrium (>= 1: a joint is at or past its strength)."""
+        return float(np.max(eq.stress / self.strengths))
+
+    def excess(self, eq: Equilibrium) -> float:
+        """load(eq) - 1: >= 0 where the rod breaks."""
+        return self.load(eq) - 1.0
+
+    def scale(self, eq: Equilibrium) -> float:
+        """The scale sigma_c [Pa] of these strengths at which eq is on the point of fracture."""
+        return self.sigma * self.load(eq)
+
+    what = "the scale of the joint strengths at which its weakest link breaks"
+    reached = True
+
+
+def _refine_fracture(material: Material, twist: float, point: "_PeakStress | _WeakestLink",
+                     below: Equilibrium, above: Equilibrium | None, n_elements: int | None,
+                     solve: dict) -> Equilibrium:
+    """Equilibrium at the D between above (point.excess < 0) and below (>= 0) where point.excess is 0,
+    found by brentq: the state at the root, or with point.reached the solved state nearest to it
+    on its breaking side (brentq's last bracket: within 2 ROOT_XTOL L of the root), so that a joint
+    is at or just past its own strength there."""
     if above is None:
         top = material.length * (1.0 - 1e-5)
         above = equilibrium(material, top, twist, n_elements=n_elements, **solve)
-        if above.peak_stress >= sigma:
+        if point.excess(above) >= 0.0:
             raise ParameterError(
-                f"stop_at_stress must exceed the peak stress {above.peak_stress:.6g} Pa of the nearly "
-                f"straight twisted rod (twist {twist!r} rad is too close to yield); got {sigma!r}")
+                f"stop_at_stress must exceed {point.what} {point.scale(above):.6g} Pa of the nearly "
+                f"straight twisted rod (twist {twist!r} rad is too close to yield); got {point.sigma!r}")
     known = [above, below]
 
     def excess(d: float) -> float:
-        """Peak stress minus sigma [Pa] at end distance d [m], Newton started from the line in
+        """point.excess at end distance d [m], Newton started from the line in
         s = sqrt(1 - D / L) through the two solved states nearest to d (one Newton iteration
         or two instead of four from the nearest state scaled to d)."""
         near = sorted(known, key=lambda eq: abs(eq.end_distance - d))[:2]
         eq = equilibrium(material, d, twist, initial=_predictor(near[::-1], d), **solve)
         known.append(eq)
-        return eq.peak_stress - sigma
+        return point.excess(eq)
 
-    if below.peak_stress == sigma:
+    if point.excess(below) == 0.0:
         return below
     root = brentq(excess, below.end_distance, above.end_distance,
                   xtol=ROOT_XTOL * material.length, rtol=4 * np.finfo(float).eps, maxiter=100)
+    if point.reached:
+        return max((eq for eq in known if point.excess(eq) >= 0.0), key=lambda eq: eq.end_distance)
     for eq in known:
         if eq.end_distance == root:
             return eq
@@ -350,25 +404,78 @@ def _untwisted_fracture(material: Material, sigma: float, criterion: str, n_elem
         d_star = solve_max_curvature(kappa_c, length).end_distance
     except ParameterError:
         return None
+    return _untwisted_refined(material, _PeakStress(sigma), d_star, criterion, n_elements, d_min)
+
+
+def _untwisted_refined(material: Material, point: "_PeakStress | _WeakestLink", d_star: float, criterion: str,
+                       n_elements: int | None, d_min: float) -> Equilibrium | None:
+    """The untwisted rod's fracture point refined in D* -+ UNTWISTED_BRACKET L, D* [m] the elastica's;
+    None where that bracket does not hold it with stable equilibria at its ends."""
+    length = material.length
     low, high = d_star - UNTWISTED_BRACKET * length, d_star + UNTWISTED_BRACKET * length
     if low <= d_min or high >= NEARLY_STRAIGHT * length:
         return None
     solve = _solve_options(criterion)
     below = equilibrium(material, low, 0.0, n_elements=n_elements, **solve)
     above = equilibrium(material, high, 0.0, n_elements=n_elements, **solve)
-    if not (below.peak_stress >= sigma > above.peak_stress and below.stable and above.stable):
+    if not (point.excess(below) >= 0.0 > point.excess(above) and below.stable and above.stable):
         return None
-    return _refine_fracture(material, 0.0, sigma, below, above, n_elements, solve)
+    return _refine_fracture(material, 0.0, point, below, above, n_elements, solve)
+
+
+def _untwisted_weakest_link(material: Material, point: _WeakestLink, criterion: str,
+                            d_min: float) -> Equilibrium | None:
+    """The untwisted rod's weakest-link fracture point without a loading path: D* where the
+    closed-form elastica's curvature first reaches a vertex's critical curvature (Eq. 3 at zero
+    twist from its own strength), refined about D* as _untwisted_fracture does; None where that
+    fails (the loading path is then taken)."""
+    length = material.length
+    s = np.linspace(0.0, length, point.strengths.size)
+    untwisted = np.zeros(point.strengths.size)
+
+    def excess(d: float) -> float:
+        """max_i stress_i / strength_i - 1 of the elastica at end distance d [m]."""
+        curvature = np.abs(solve_end_distance(d, length).shape(s)[3])
+        return float(np.max(fracture.stress_profile(curvature, untwisted, material, criterion)
+                            / point.strengths)) - 1.0
+
+    scan = default_end_distances(length, ELASTICA_SCAN_STEPS, d_min)
+    try:
+        values = [excess(d) for d in scan]
+        first = next((k for k, v in enumerate(values) if v >= 0.0), None)
+        if not first:  # never reached, or already at the top
+            return None
+        d_star = brentq(excess, scan[first], scan[first - 1], xtol=ROOT_XTOL * length, maxiter=200)
+    except ParameterError:
+        return None
+    return _untwisted_refined(material, point, d_star, criterion, point.strengths.size - 1, d_min)
+
+
+def _check_strengths(strengths, n_elements: int | None) -> tuple[np.ndarray, int]:
+    """(strengths (M,) [Pa], n_elements = M - 1) checked: values > 0 (inf: a joint that may not break),
+    one finite at least, as many as the mesh of n_elements has vertices (if given)."""
+    out = np.array(strengths, dtype=float)
+    if out.ndim != 1 or out.size < 3 or not np.all(out > 0.0) or not np.any(np.isfinite(out)):
+        raise ParameterError("strengths must be critical stresses > 0 Pa, one per vertex (inf where a joint "
+                             "may not break, at least one finite)")
+    if n_elements is not None and int(n_elements) != out.size - 1:
+        raise ParameterError(f"strengths must have n_elements + 1 = {int(n_elements) + 1} values, got {out.size}")
+    return out, out.size - 1
 
 
 def fracture_end_distance(material: Material, sigma_c: float | None = None, twist: float = 0.0,
                           criterion: str = "paper", n_elements: int | None = None,
                           d_min: float | None = None,
-                          ladders: LoadingLadders | None = None) -> tuple[float, Equilibrium]:
+                          ladders: LoadingLadders | None = None,
+                          strengths: np.ndarray | None = None) -> tuple[float, Equilibrium]:
     """(D [m], Equilibrium) where the peak stress first reaches sigma_c [Pa] (default material.critical_stress)
     on loading at twist Tw [rad] along the canonical loading ladder (taken from and kept in
     ladders, as loaded_equilibrium does), refined between its two steps about it; d_min [m]
-    (default 0.05 L) is the smallest D searched."""
+    (default 0.05 L) is the smallest D searched. strengths: each vertex's own critical stress (M,)
+    [Pa], drawn at the scale sigma_c (inf where a joint may not break, e.g. closer than lambda to an
+    end): the first fracture is then where the stress first reaches a joint's own strength,
+    max_i stress_i / strength_i = 1 (the weakest link), and the Equilibrium returned is the solved
+    state nearest to that D (within 2e-10 L) where it is reached (max_i >= 1)."""
     twist = check_twist(twist)
     if sigma_c is None:
         if material.critical_stress is None:
@@ -376,21 +483,31 @@ def fracture_end_distance(material: Material, sigma_c: float | None = None, twis
         sigma_c = material.critical_stress
     check_twist_below_yield(material, twist, sigma_c, criterion)
     d_min = 0.05 * material.length if d_min is None else d_min
-    if twist == 0.0:
-        found = _untwisted_fracture(material, float(sigma_c), criterion, n_elements, d_min)
-        if found is not None:
-            return found.end_distance, found
-    found = _ladder_fracture(material, float(sigma_c), twist, criterion, n_elements, float(d_min),
+    if strengths is None:
+        point = _PeakStress(float(sigma_c))
+        if twist == 0.0:
+            found = _untwisted_fracture(material, float(sigma_c), criterion, n_elements, d_min)
+            if found is not None:
+                return found.end_distance, found
+    else:
+        strengths, n_elements = _check_strengths(strengths, n_elements)
+        point = _WeakestLink(float(sigma_c), strengths)
+        if twist == 0.0:
+            found = _untwisted_weakest_link(material, point, criterion, float(d_min))
+            if found is not None:
+                return found.end_distance, found
+    found = _ladder_fracture(material, point, twist, criterion, n_elements, float(d_min),
                              LoadingLadders(1) if ladders is None else ladders)
     return found.end_distance, found
 
 
-def _ladder_fracture(material: Material, sigma: float, twist: float, criterion: str,
+def _ladder_fracture(material: Material, point: "_PeakStress | _WeakestLink", twist: float, criterion: str,
                      n_elements: int | None, d_min: float, ladders: LoadingLadders) -> Equilibrium:
-    """The equilibrium where the peak stress first reaches sigma [Pa] down the loading ladder
-    (then d_min [m] itself), refined by brentq between the steps about it (where it is first
-    reached in a snap, the snapped state)."""
+    """The equilibrium where point.excess first reaches 0 down the loading ladder (then d_min [m]
+    itself), refined by brentq between the steps about it (where it is first reached in a snap,
+    the snapped state)."""
     length = material.length
+    sigma = point.sigma
     if not (math.isfinite(d_min) and 0.0 < d_min < NEARLY_STRAIGHT * length):
         raise ParameterError(f"d_min must be in (0, {NEARLY_STRAIGHT:g} L = {NEARLY_STRAIGHT * length:g} m), got {d_min!r}")
     solve = _solve_options(criterion)
@@ -401,18 +518,17 @@ def _ladder_fracture(material: Material, sigma: float, twist: float, criterion: 
             eq = ladders.step(material, twist, k, n_elements, criterion)
         else:
             eq = _next_step(material, twist, steps, d_min, solve)
-        if eq.peak_stress >= sigma:
+        if point.excess(eq) >= 0.0:
             if not steps:
                 raise ParameterError(
-                    f"sigma_c must be > {eq.peak_stress:.4g} Pa, the peak stress of the barely bent rod "
+                    f"sigma_c must be > {point.scale(eq):.4g} Pa, {point.what} of the barely bent rod "
                     f"(D = {eq.end_distance:.6g} m, twist {twist:.4g} rad), or the rod breaks before it is "
                     f"bent; got {sigma:.4g} Pa")
             if eq.snapped:  # reached in the snap: no root to refine across the jump
                 return eq
-            return _refine_fracture(material, twist, sigma, eq, steps[-1], n_elements, solve)
+            return _refine_fracture(material, twist, point, eq, steps[-1], n_elements, solve)
         if eq.end_distance <= d_min:
-            raise ParameterError(f"sigma_c must be <= {eq.peak_stress:.6g} Pa, the peak stress at end_distance "
+            raise ParameterError(f"sigma_c must be <= {point.scale(eq):.6g} Pa, {point.what} at end_distance "
                                  f"= {eq.end_distance:g} m (d_min); got {sigma!r}")
         steps.append(eq)
         k += 1
-
