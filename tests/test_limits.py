@@ -108,7 +108,8 @@ def test_run_output_folder_appears_only_when_complete(capfd, tmp_path, monkeypat
             "--duration", "0.1ms", "--json", "--output"]
     target = tmp_path / "run"
     code, out, _ = _cli(capfd, *args, target)
-    assert code == 0 and sorted(p.name for p in target.iterdir()) == ["cascade.vtkhdf", "summary.json", "trajectory.h5"]
+    assert code == 0 and sorted(p.name for p in target.iterdir()) == [".rodbreak-files.json", "cascade.vtkhdf",
+                                                                       "summary.json", "trajectory.h5"]
     assert all(Path(f).exists() for f in json.loads(out)["files"])
 
     def broken(*a, **k):

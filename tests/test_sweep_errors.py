@@ -203,7 +203,7 @@ def test_ctrl_c_in_any_command_is_exit_130_and_one_line(capfd, monkeypatch):
     monkeypatch.setattr(cli.experiment, "run_experiment", interrupted)
     code, out, err = rodbreak_cli(capfd, "run", "--end-distance", "18cm")
     assert code == 130 and out == ""
-    assert err == ["rodbreak: interrupted; finished work is saved: rerun the same command to resume"]
+    assert err == ["rodbreak: interrupted; nothing was saved"]  # a run keeps nothing it had not finished
 
 
 @pytest.mark.slow  # a subprocess sweep; test_sweep's Ctrl-C and SIGKILL tests cover stopping and resuming in the default set

@@ -2,12 +2,17 @@
 one line on stderr and an exit code.
 
 Errors in what the user gave (a bad value, unit, config key or file) print one line and exit
-with code 2; --verbose (before or after the subcommand) shows the traceback as well; Ctrl-C
-exits with code 130. --quiet (anywhere on the line, too) silences the progress lines on stderr.
+with code 2, as does a full disk ("No space left on device writing PATH"); --verbose (before or
+after the subcommand) shows the traceback as well. An unexpected failure is one line too, with
+exit code 1. Ctrl-C exits with code 130 and SIGTERM with 143, after the command's cleanup, with
+one line that says what was saved (stopping.py: only a command that declares saved work says so).
+--quiet (anywhere on the line, too) silences the progress lines on stderr.
 """
 
 from __future__ import annotations
 
+import errno
+import os
 import sys
 import traceback
 import warnings
@@ -16,9 +21,10 @@ from dataclasses import dataclass
 import typer
 from typer.core import TyperCommand, TyperGroup
 
+from ..io.files import no_space_left
 from ..material import ParameterError
 from ..units import UserError
-from . import beyond, bench, convergence, experiment, studies
+from . import beyond, bench, convergence, experiment, stopping, studies
 
 #: the global flag that shows tracebacks (and usage texts) on errors
 VERBOSE_FLAGS = ("--verbose", "-v")
@@ -108,28 +114,32 @@ def main(argv: list[str] | None = None) -> int:
     from ..statics import StaticsError
 
     options, argv = global_options(list(sys.argv[1:] if argv is None else argv))
-    try:
-        with warnings.catch_warnings():
-            warnings.showwarning = _one_line_warning
-            code = app(args=argv, prog_name="rodbreak", standalone_mode=False, obj=options)
-    except (UserError, ParameterError, StaticsError, SimulationError) as exc:
-        return _fail(str(exc), options.verbose)
-    except OSError as exc:
-        return _fail(f"{exc.strerror or exc}: {exc.filename}" if exc.filename else str(exc), options.verbose)
-    except SystemExit as exc:  # typer.Exit inside commands
-        return int(exc.code or 0)
-    except KeyboardInterrupt:  # Ctrl-C outside typer's own handling (e.g. while it starts)
-        return _interrupted()
-    except Exception as exc:  # click's usage errors (typer may vendor click) and the unexpected
-        if hasattr(exc, "format_message") and isinstance(getattr(exc, "exit_code", None), int):
-            if options.verbose and hasattr(exc, "show"):
-                exc.show()  # the usage text as well
-            return _usage_error(exc)
-        if type(exc).__name__ == "Abort":
-            return _interrupted()
-        raise
-    if code == 130:  # typer turns Ctrl-C (KeyboardInterrupt) into Exit(130) and returns its code
-        return _interrupted()
+    with stopping.sigterm_stops() as sigterm:
+        try:
+            with warnings.catch_warnings():
+                warnings.showwarning = _one_line_warning
+                code = app(args=argv, prog_name="rodbreak", standalone_mode=False, obj=options)
+        except (UserError, ParameterError, StaticsError, SimulationError) as exc:
+            return _fail(str(exc), options.verbose)
+        except OSError as exc:
+            return _fail(os_error_text(exc), options.verbose)
+        except stopping.Interrupted as exc:  # a command that said what it saved
+            return _stopped(sigterm, exc.saved)
+        except SystemExit as exc:  # typer.Exit inside commands; a sweep's own line on Ctrl-C (130)
+            code = int(exc.code or 0)
+            return sigterm.exit_code() if code == stopping.SIGINT_EXIT else code
+        except KeyboardInterrupt:  # Ctrl-C (or SIGTERM) outside typer's own handling (e.g. while it starts)
+            return _stopped(sigterm)
+        except Exception as exc:  # click's usage errors (typer may vendor click) and the unexpected
+            if hasattr(exc, "format_message") and isinstance(getattr(exc, "exit_code", None), int):
+                if options.verbose and hasattr(exc, "show"):
+                    exc.show()  # the usage text as well
+                return _usage_error(exc)
+            if type(exc).__name__ == "Abort":
+                return _stopped(sigterm)
+            return _unexpected(exc, options.verbose)
+    if code == stopping.SIGINT_EXIT:  # typer turns Ctrl-C (KeyboardInterrupt) into Exit(130) and returns its code
+        return _stopped(sigterm)
     return int(code) if isinstance(code, int) else 0
 
 
@@ -143,15 +153,37 @@ def _usage_error(exc) -> int:
     return int(exc.exit_code)
 
 
-def _interrupted() -> int:
-    """Ctrl-C: one line on stderr and exit code 130 (128 + SIGINT)."""
-    typer.echo("rodbreak: interrupted; finished work is saved: rerun the same command to resume", err=True)
-    return 130
+def _stopped(sigterm: stopping.SigtermWatch, saved: str | None = None) -> int:
+    """Ctrl-C or SIGTERM: one line on stderr (what is saved: nothing unless the command said so)
+    and exit code 130 (128 + SIGINT) or 143 (128 + SIGTERM)."""
+    typer.echo(sigterm.stopped_line(saved), err=True)
+    return sigterm.exit_code()
 
 
-def _fail(message: str, verbose: bool) -> int:
-    """Print an error line (and, if verbose, the traceback); return exit code 2."""
+def os_error_text(exc: OSError) -> str:
+    """The line of a failed file operation: a full disk as 'No space left on device writing PATH',
+    else the system's reason and the path."""
+    if no_space_left(exc):
+        where = f" writing {exc.filename}" if exc.filename else ""
+        return f"No space left on device{where}: nothing was written there; free some space and rerun"
+    return f"{exc.strerror or exc}: {exc.filename}" if exc.filename else str(exc)
+
+
+def _unexpected(exc: Exception, verbose: bool) -> int:
+    """A failure no check foresaw (a library's error, a bug) as one line: a full disk with exit
+    code 2 (os_error_text), anything else with 1 and a pointer to --verbose."""
+    if no_space_left(exc):
+        full = OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), getattr(exc, "filename", None))
+        return _fail(os_error_text(full), verbose)
+    text = " ".join((str(exc).strip().splitlines() or [""])[0].split())
+    text = text if len(text) <= 200 else text[:197] + "..."
+    return _fail(f"unexpected {type(exc).__name__}{': ' + text if text else ''} (--verbose shows the traceback; "
+                 "please report it)", verbose, code=1)
+
+
+def _fail(message: str, verbose: bool, code: int = 2) -> int:
+    """Print an error line (and, if verbose, the traceback); return the exit code (2: the user's input)."""
     if verbose:
         traceback.print_exc()
     typer.echo(f"rodbreak: error: {message.splitlines()[0] if message else 'failed'}", err=True)
-    return 2
+    return code

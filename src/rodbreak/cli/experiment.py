@@ -13,6 +13,7 @@ import typer
 from ..units import UserError
 from .output import as_list, emit
 from .progress import cascade_options, feedback_for, note_compiling
+from .stopping import saved_on_interrupt
 from .settings import (CONFIG_HELP, JSON_HELP, RUN_SETTINGS, SHAPE_SETTINGS, help_text, load_config,
                        material_from, model_from, option, resolve)
 
@@ -47,9 +48,14 @@ def run(
     sample_interval: Optional[str] = option(RUN_SETTINGS, "sample-interval"),
     free_fragments: Optional[bool] = option(RUN_SETTINGS, "free-fragments",
                                             "--free-fragments/--frozen-fragments"),
-    output: Optional[Path] = Opt(None, metavar="DIR", help=help_text(
-        "folder for summary.json, trajectory.h5 and a VTK time series (cascade.vtkhdf), built beside it and "
-        "renamed when complete (an existing folder is replaced)")),
+    output: Optional[str] = Opt(None, "--output", metavar="DIR", help=help_text(
+        "folder for summary.json, trajectory.h5 and a VTK time series (cascade.vtkhdf), written only when "
+        "the run is complete: a new or empty folder, or one of an earlier run (its files are replaced); "
+        "a folder holding other files is refused (see --force), and so is a file")),
+    force: bool = Opt(False, "--force", metavar="", help=help_text(
+        "let --output write into a folder that holds other files: they are kept as they are (rodbreak "
+        "replaces only the files it wrote there before, and refuses rather than replace a file it did "
+        "not write)")),
     movie: bool = Opt(False, metavar="", help=help_text("also write cascade.mp4 and cascade.gif into --output")),
     figure: Optional[Path] = Opt(None, metavar="FILE", help=help_text(
         "write the cascade's history (energies, peak stress, space-time stress map) to FILE, .png, .pdf "
@@ -71,6 +77,9 @@ def run(
         raise UserError("give --end-distance (replay a measured trial) or --critical-stress (predict), not both")
     if movie and output is None:
         raise UserError("--movie writes into the --output folder: give --output DIR as well")
+    if force and output is None:
+        raise UserError("--force is about the --output folder: give --output DIR as well")
+    folder = check_run_output(output, movie, force)
     check_figure_path(figure)
     from .. import cascade  # noqa: F401  (its imports, numba's among them, before the clock starts)
 
@@ -83,12 +92,13 @@ def run(
         result = run_experiment(settings, **reporting)
         summary = result.summary()
         note_relaxed_shape(summary)
-        if output is not None:
-            feedback.stage(f"run: writing {output}")
-            summary["files"] = write_run_outputs(result, settings, output, movie)
+        if folder is not None:
+            feedback.stage(f"run: writing {folder}")
+            summary["files"] = write_run_outputs(result, settings, folder, movie, force=force)
         if figure is not None:
             feedback.stage(f"run: drawing {figure}")
-            summary["files"] = summary.get("files", []) + write_run_figures(result, figure)
+            with saved_on_interrupt(lambda: None if folder is None else f"the run's files are saved in {folder}"):
+                summary["files"] = summary.get("files", []) + write_run_figures(result, figure)
         feedback.finish(f"run done in {time.monotonic() - started:.1f} s")
     emit(summary, as_json, "rodbreak run")
 
@@ -152,42 +162,75 @@ def run_experiment(settings: dict, progress: Callable[[float, float], None] | No
     return predict(mat, settings["twist"], critical_stress=settings["critical-stress"], **common)
 
 
-def write_run_outputs(result, settings: dict, folder: Path, movie: bool) -> list[str]:
-    """summary.json, trajectory.h5 and a VTK series (and movies) of a cascade into folder.
+#: the files of a run's --output folder, and those written with --movie
+RUN_FILES, MOVIE_FILES = ("summary.json", "trajectory.h5", "cascade.vtkhdf"), ("cascade.mp4", "cascade.gif")
 
-    The folder is built under a temporary name beside it and renamed when complete, so an
-    interrupted run leaves no half-written folder (an existing folder is replaced only then)."""
-    import shutil
-    import tempfile
 
+def run_output_names(movie: bool) -> tuple[str, ...]:
+    """The files a run writes into its --output folder."""
+    return RUN_FILES + (MOVIE_FILES if movie else ())
+
+
+def check_run_output(output: str | None, movie: bool, force: bool) -> Path | None:
+    """The --output folder, or None; UserError or OutputFolderError, before any work, where it may
+    not be written (io.folders.check_output_folder: a file, or a folder holding files rodbreak did
+    not write, without --force)."""
+    from ..io.folders import check_output_folder
+
+    if output is None:
+        return None
+    if not output.strip():
+        raise UserError("--output must name a folder, got ''")
+    folder = Path(output)
+    check_output_folder(folder, run_output_names(movie), **_folder_rules(force))
+    return folder
+
+
+def _folder_rules(force: bool) -> dict:
+    """The rules of a run's --output folder for io.folders (which files a run folder holds)."""
+    return dict(force=force, option="--output", legacy_names=RUN_FILES + MOVIE_FILES, required=RUN_FILES)
+
+
+def write_run_outputs(result, settings: dict, folder: Path, movie: bool, *, force: bool = False) -> list[str]:
+    """summary.json, trajectory.h5 and a VTK series (and movies) of a cascade into folder; their paths.
+
+    They are written into a partial folder and go into folder only when all are complete
+    (io.folders.output_folder: an interrupted or failed run leaves folder as it was, and never
+    deletes a file rodbreak did not write). A full disk is an OSError (ENOSPC) naming the file."""
     from .. import io
+    from ..io.folders import output_folder
 
     folder = Path(folder)
-    folder.parent.mkdir(parents=True, exist_ok=True)
-    work = Path(tempfile.mkdtemp(prefix=f".{folder.name}.partial-", dir=folder.parent))
-    try:
-        names = ["summary.json", "trajectory.h5", "cascade.vtkhdf"]
-        io.dump_json(result.summary(), work / "summary.json")
-        attrs = {f"cli_{key.replace('-', '_')}": value for key, value in settings.items()}
-        io.save_trajectory(result, work / "trajectory.h5", seed=settings.get("seed"), attrs=attrs)
-        io.write_vtk_series(result, work / "cascade.vtkhdf")
-        if movie:
-            from ..movie import write_movie
+    names = run_output_names(movie)
+    attrs = {f"cli_{key.replace('-', '_')}": value for key, value in settings.items()}
+    writers = {"summary.json": lambda path: io.dump_json(result.summary(), path),
+               "trajectory.h5": lambda path: io.save_trajectory(result, path, seed=settings.get("seed"),
+                                                                attrs=attrs),
+               "cascade.vtkhdf": lambda path: io.write_vtk_series(result, path)}
+    if movie:
+        from ..movie import write_movie
 
-            for name in ("cascade.mp4", "cascade.gif"):
-                write_movie(result, work / name)
-                names.append(name)
-        if folder.exists():
-            old = Path(tempfile.mkdtemp(prefix=f".{folder.name}.old-", dir=folder.parent))
-            folder.rename(old / folder.name)
-            work.rename(folder)
-            shutil.rmtree(old, ignore_errors=True)
-        else:
-            work.rename(folder)
-    except BaseException:
-        shutil.rmtree(work, ignore_errors=True)
-        raise
+        writers.update({name: (lambda path: write_movie(result, path)) for name in MOVIE_FILES})
+    with output_folder(folder, names, **_folder_rules(force)) as work:
+        for name in names:
+            write_output_file(writers[name], work / name, folder / name)
     return [str(folder / name) for name in names]
+
+
+def write_output_file(write: Callable[[Path], object], path: Path, shown: Path) -> None:
+    """write(path); a full disk (in any library's words: io.files.no_space_left) as an OSError
+    ENOSPC naming shown (where the file was to go)."""
+    import errno
+    import os
+
+    from ..io.files import no_space_left
+
+    try:
+        write(path)
+    except Exception as exc:
+        if no_space_left(exc):
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(shown)) from exc
+        raise
 
 
 def shape(

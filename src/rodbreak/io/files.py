@@ -1,9 +1,13 @@
 """Atomic writing (a temporary name in the target's folder, fsynced, then os.replace and the folder
-fsynced: a crash never leaves a truncated file nor clobbers an existing one) and strict JSON
-(null for NaN and infinities)."""
+fsynced: a crash never leaves a truncated file nor clobbers an existing one; a failed write is an
+OSError naming the target), HDF5 files built in memory and written the same way (atomic_hdf5: a
+full disk is then one OSError, never a failed flush inside the HDF5 library, which ends in pages of
+tracebacks and a crash), and strict JSON (null for NaN and infinities)."""
 
 from __future__ import annotations
 
+import errno
+import io
 import json
 import math
 import os
@@ -39,6 +43,11 @@ def atomic_path(path) -> Iterator[Path]:
         os.umask(umask)
         os.chmod(tmp, 0o666 & ~umask)
         os.replace(tmp, target)
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        if exc.filename is None and exc.errno is not None:  # a failed write names no file: name the target
+            raise OSError(exc.errno, exc.strerror or os.strerror(exc.errno), str(target)) from exc
+        raise
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
@@ -68,6 +77,39 @@ def atomic_write(path, mode: str = "w", encoding: str | None = "utf-8",
         else:
             with open(tmp, "w", encoding=encoding, newline=newline) as handle:
                 yield handle
+
+
+@contextmanager
+def atomic_hdf5(path) -> Iterator["h5py.File"]:
+    """Yield an HDF5 file (h5py.File, mode 'w') built in memory; when the block succeeds, its bytes
+    replace path atomically (atomic_write), so a full disk is an OSError naming path."""
+    import h5py
+
+    image = io.BytesIO()
+    with h5py.File(image, "w") as h5:
+        yield h5
+    with atomic_write(path, "wb") as handle:
+        handle.write(image.getbuffer())
+
+
+#: the errno values of a full disk or quota
+NO_SPACE_ERRNOS = frozenset({errno.ENOSPC, getattr(errno, "EDQUOT", errno.ENOSPC)})
+#: how the HDF5 library and others write a full disk in their messages
+NO_SPACE_TEXTS = ("no space left on device", "errno = 28", "disk quota exceeded")
+
+
+def no_space_left(exc: BaseException) -> bool:
+    """Whether exc (or an exception it was raised from, or while handling) is a full disk or quota:
+    ENOSPC/EDQUOT, or a library's error whose message says so (h5py's RuntimeError and OSError)."""
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        seen.add(id(exc))
+        if getattr(exc, "errno", None) in NO_SPACE_ERRNOS:
+            return True
+        if any(text in str(exc).lower() for text in NO_SPACE_TEXTS):
+            return True
+        exc = exc.__cause__ or exc.__context__
+    return False
 
 
 def json_ready(value):

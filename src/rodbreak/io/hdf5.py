@@ -15,7 +15,7 @@ import numpy as np
 from ..history import ENERGY_NAMES, History, material_of, result_arc_length
 from ..material import Material, ParameterError
 
-from .files import atomic_path
+from .files import atomic_hdf5
 
 
 FORMAT = "rodbreak-trajectory"
@@ -180,7 +180,7 @@ def save_trajectory(result, path, *, seed: int | None = None, attrs: dict | None
     if kind == "cascade" or hasattr(result, "C"):
         C = getattr(result, "C", None)
         root["C"] = None if C is None else float(C)
-    with atomic_path(path) as tmp, h5py.File(tmp, "w") as h5:
+    with atomic_hdf5(path) as h5:
         _write_attrs(h5, root)
         _write_attrs(h5, extra)
         for name, units in HISTORY_UNITS.items():

@@ -29,7 +29,7 @@ import numpy as np
 from ..history import history_stress, open_cracks, pieces_at, result_arc_length, sample_indices
 from ..material import ParameterError
 
-from .files import atomic_path, atomic_write
+from .files import atomic_hdf5, atomic_write
 
 
 #: VTK point-data array names (units in the names, as ParaView shows them).
@@ -259,7 +259,7 @@ def write_vtkhdf(path, times: np.ndarray, points: np.ndarray, lines: Sequence[Se
     n_points = points.shape[1]
     flat = _step_lines(lines)
     steps = np.arange(n_steps, dtype=np.int64)
-    with atomic_path(path) as tmp, h5py.File(tmp, "w") as h5:
+    with atomic_hdf5(path) as h5:
         root = h5.create_group("VTKHDF")
         root.attrs["Version"] = np.array(VTKHDF_VERSION, dtype=np.int64)
         root.attrs.create("Type", np.bytes_("PolyData"), dtype=h5py.string_dtype("ascii", len("PolyData")))
