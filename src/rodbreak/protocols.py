@@ -14,6 +14,8 @@ import numpy as np
 
 from .boundary import Hinged
 from .cascade import CascadeResult, imperfect_equilibrium, predict, replay, run_cascade
+from .cascade.experiments import weakest_link_fracture
+from .cascade.run import check_strength_options, uniform_strength
 from .fracture import FractureModel, critical_stress_value, fracture_model
 from .release import Release, ReleaseResult
 from .material import Material, ParameterError, preset, require_nonnegative, require_positive
@@ -33,9 +35,11 @@ class Quench:
     paper's estimate compares the kinetic energy density rho A v^2 / 2 with the elastic one
     EI kappa^2 (1e-3 against 1e-1 J/m even at 1 m/s). The real dynamics with moving ends starts
     `lead_periods` fundamental bending periods 2 pi / omega_1 before the quasi-static fracture
-    point, so that the rod's slowest mode has time to respond to the moving ends, from the
-    equilibrium there with its quasi-static velocity field (dx/dD times the end speed); the
-    kinetic/elastic ratio at the switch is reported."""
+    point (with strength disorder or Weibull strengths: where the stress first reaches a joint's
+    own strength, cascade.weakest_link_fracture, the cascade then run with those strengths), so
+    that the rod's slowest mode has time to respond to the moving ends, from the equilibrium there
+    with its quasi-static velocity field (dx/dD times the end speed); the kinetic/elastic ratio at
+    the switch is reported."""
 
     material: Material
     speed: float
@@ -60,8 +64,16 @@ class Quench:
         sigma_c = critical_stress_value(self.critical_stress, mat)
         options = dict(self.cascade)
         res = resolve(mat, lam, self.n_elements, options.pop("dt", None), self.fracture_model)
-        d_fracture, eq_f = fracture_end_distance(mat, sigma_c, self.twist, criterion=self.criterion,
-                                                 n_elements=res.n_elements)
+        disorder, modulus = check_strength_options(options.get("strength_disorder", 0.0),
+                                                   options.get("weibull_modulus"))
+        strengths = None
+        if uniform_strength(disorder, modulus):
+            d_fracture, eq_f = fracture_end_distance(mat, sigma_c, self.twist, criterion=self.criterion,
+                                                     n_elements=res.n_elements)
+        else:  # the switch point from the rod's own strengths: the dynamics start before its first crack
+            strengths, d_fracture, eq_f = weakest_link_fracture(
+                mat, sigma_c, self.twist, lam, res.n_elements, disorder, modulus, options.get("seed"),
+                criterion=self.criterion)
         period = 2.0 * math.pi / mat.bending_mode_frequency(1)
         d_switch = min(d_fracture + speed * lead * period, mat.length * (1.0 - 1e-4))
         eq = equilibrium(mat, d_switch, self.twist, initial=eq_f, criterion=self.criterion)
@@ -77,7 +89,7 @@ class Quench:
         duration = (d_switch - d_fracture) / speed * 1.5 + options.pop("duration", 2e-3)
         result = run_cascade(rod, boundary, sigma_c, lam, criterion=self.criterion,
                              duration=duration, dt=res.dt, fracture_model=self.fracture_model,
-                             **options)
+                             strengths=strengths, **options)
         first = result.events[0].time if result.events else float("nan")
         return replace(result, settings=replace(
             result.settings, mode="quench", protocol="quench", speed=speed, twist=self.twist,
