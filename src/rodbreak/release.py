@@ -16,7 +16,7 @@ reaches sigma_c at least lambda from the freed point and the rod ends.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -26,6 +26,7 @@ from .dynamics import DynamicsResult
 from .fracture import criterion_code, fracture_candidates, fracture_model, stress_profile
 from .material import Material, ParameterError, require_positive
 from .resolution import resolve
+from .resources import RunPlan, cascade_plan, check_plan
 from .rod import Rod
 from .theory import (RELEASE_PEAK_ETA, RELEASE_PEAK_RATIO, release_curvature_ratio,
                      release_peak_time)
@@ -45,6 +46,13 @@ DEFAULT_MIN_FRAGMENT_LENGTH = 0.03
 SECOND_FRACTURE_MARGIN = 1e-9
 #: samples over the similarity window by default
 WINDOW_SAMPLES = 200
+#: the similarity solution is that of a uniformly curved rod: the overshoot is compared with it
+#: only where the held curvature over the peak's path (WINDOW_MAX_FRACTION of the free length
+#: from the freed point) stays within this fraction of kappa0 (a cut at the elastica's middle:
+#: 3 %; its hinged end, which carries no moment: kappa0 ~ 0 and 28 times kappa0)
+SIMILARITY_UNIFORMITY = 0.05
+#: the fewest elements of a release: a cut needs two edges on each side of its joint
+MIN_RELEASE_ELEMENTS = 4
 RELEASE_MODES = ("cut", "end")
 
 
@@ -77,6 +85,7 @@ class ReleaseResult:
     sigma_c: float
     min_fragment_length: float
     second_fracture: SecondFracture | None
+    overshoot_note: str | None = None
 
     def max_curvature_ratio(self, exclusion: float = 0.0, until: float | None = None) -> float:
         """Max curvature at least `exclusion` [m] from the release point and the rod ends, up to
@@ -108,7 +117,7 @@ class ReleaseResult:
         return {"mode": self.mode, "position_m": self.position,
                 "initial_curvature_per_m": self.initial_curvature, "free_length_m": self.free_length,
                 "window_s": list(self.window), "overshoot": self.overshoot,
-                "overshoot_theory": RELEASE_PEAK_RATIO, "overshoot_time_s": self.overshoot_time,
+                "overshoot_note": self.overshoot_note, "overshoot_theory": RELEASE_PEAK_RATIO, "overshoot_time_s": self.overshoot_time,
                 "overshoot_distance_m": self.overshoot_distance,
                 "similarity_error": self.similarity_error, "sigma_c_pa": self.sigma_c,
                 "min_fragment_length_m": self.min_fragment_length,
@@ -166,10 +175,14 @@ class Release:
         model = fracture_model(self.fracture_model)
         lam = self._min_fragment_length()
         res = resolve(mat, lam, self.n_elements, self.dt, model, warn=False)
+        if res.n_elements < MIN_RELEASE_ELEMENTS:
+            raise ParameterError(f"n_elements must be at least {MIN_RELEASE_ELEMENTS} for a release (two "
+                                 f"edges on each side of the cut), got {res.n_elements}")
         position = length / 2 if self.position is None else float(self.position)
         if not 0.0 < position <= length:
             raise ParameterError(f"position must be in (0, L = {length:g} m], got {position!r}")
         mode = "end" if self.mode == "end" or position >= length * (1 - 1e-12) else "cut"
+        check_plan(self.plan())
         rod, held, peak_stress = self._held_shape(res.n_elements)
         before = rod.curvature()
         s = rod.arc_length
@@ -179,13 +192,7 @@ class Release:
             vertex = int(np.clip(np.argmin(np.abs(s - position)), 2, rod.n_links - 2))
         position = float(s[vertex])
         free_length = position if mode == "end" else min(position, length - position)
-        window = (max(float(release_peak_time(mat, WINDOW_MIN_EDGES * length / rod.n_elements)),
-                      WINDOW_MIN_OPENINGS * model.opening_time(mat)),
-                  float(release_peak_time(mat, WINDOW_MAX_FRACTION * free_length)))
-        duration = (max(1e-3, 1.25 * window[1]) if self.duration is None
-                    else require_positive("duration", self.duration, "s"))
-        interval = (window[1] / WINDOW_SAMPLES if self.sample_interval is None
-                    else require_positive("sample_interval", self.sample_interval, "s"))
+        window, duration, interval = self._timing(rod.n_elements, free_length, model)
         every = max(1, int(round(interval / res.dt)))
         history, final = release_cut(rod, held, vertex, duration, res.dt, every, model.opening_time(mat))
         dynamics = DynamicsResult(**vars(history), final=final, dt=res.dt,
@@ -194,9 +201,40 @@ class Release:
         sigma_c = (peak_stress if self.sigma_c is None
                    else require_positive("sigma_c", self.sigma_c, "Pa"))
         result = ReleaseResult(dynamics, position, float(before[vertex]), mode, free_length, window,
-                               math.nan, math.nan, math.nan, math.nan, sigma_c, lam, None)
+                               math.nan, math.nan, math.nan, math.nan, sigma_c, lam, None,
+                               similarity_note(before, s, vertex, WINDOW_MAX_FRACTION * free_length))
         _measure(result, self.criterion)
         return result
+
+    def _timing(self, n_elements: int, free_length: float, model) -> tuple[tuple[float, float], float, float]:
+        """(the similarity window [s], duration [s], sample interval [s]) of a release of free_length [m]
+        on n_elements under the fracture model (defaults: see the class)."""
+        mat, length = self.material, self.material.length
+        window = (max(float(release_peak_time(mat, WINDOW_MIN_EDGES * length / n_elements)),
+                      WINDOW_MIN_OPENINGS * model.opening_time(mat)),
+                  float(release_peak_time(mat, WINDOW_MAX_FRACTION * free_length)))
+        duration = (max(1e-3, 1.25 * window[1]) if self.duration is None
+                    else require_positive("duration", self.duration, "s"))
+        interval = (window[1] / WINDOW_SAMPLES if self.sample_interval is None
+                    else require_positive("sample_interval", self.sample_interval, "s"))
+        return window, duration, interval
+
+    def plan(self) -> RunPlan:
+        """What the release will take (resources.RunPlan: its history, no incubation window, no
+        companion run), from the settings alone: the freed joint as on a uniform mesh."""
+        mat, length = self.material, self.material.length
+        model = fracture_model(self.fracture_model)
+        res = resolve(mat, self._min_fragment_length(), self.n_elements, self.dt, model, warn=False)
+        n, edge = res.n_elements, length / res.n_elements
+        position = length / 2 if self.position is None else float(self.position)
+        if self.mode == "end" or position >= length * (1 - 1e-12):
+            free_length = (n - 1) * edge
+        else:
+            cut = min(max(round(position / edge), 2), n - 2) * edge
+            free_length = min(cut, length - cut)
+        _, duration, interval = self._timing(n, free_length, model)
+        plan = cascade_plan(mat, n + 1, res.dt, duration, interval, model, 0.0, False, "the release")
+        return replace(plan, stress_history=False, window_slots=1, incubation_time=0.0)
 
     def _min_fragment_length(self) -> float:
         """lambda [m]: given, the material's, or DEFAULT_MIN_FRAGMENT_LENGTH."""
@@ -228,13 +266,50 @@ def arc(material: Material, curvature: float, n_elements: int) -> Rod:
     return Rod.from_tangent_angles(material, curvature * (s - 0.5 * material.length))
 
 
+def held_curvature_spread(curvature: np.ndarray, arc_length: np.ndarray, vertex: int, reach: float) -> float:
+    """Largest |kappa - kappa0| / kappa0 of the held curvature (M,) [1/m] at the joints (not the
+    rod's two end vertices) within reach [m] of the freed vertex (kappa0 its curvature; inf where it is 0)."""
+    kappa = np.abs(np.asarray(curvature, dtype=float))
+    kappa0 = float(kappa[vertex])
+    near = np.abs(arc_length - arc_length[vertex]) <= reach
+    near[[0, -1]] = False
+    spread = float(np.max(np.abs(kappa[near] - kappa0), initial=0.0))
+    return spread / kappa0 if kappa0 > 0.0 else math.inf
+
+
+def similarity_note(curvature: np.ndarray, arc_length: np.ndarray, vertex: int, reach: float) -> str | None:
+    """Why the similarity solution does not describe this release (the held curvature (M,) [1/m]
+    not uniform within reach [m] of the freed vertex: SIMILARITY_UNIFORMITY), or None where it does."""
+    spread = held_curvature_spread(curvature, arc_length, vertex, reach)
+    if spread <= SIMILARITY_UNIFORMITY:
+        return None
+    kappa0 = abs(float(curvature[vertex]))
+    why = ("; the freed point carries almost no bending moment (a hinged end), so the release launches no "
+           "front of kappa0" if spread > 1.0 else "")
+    return (f"no similarity comparison: the similarity solution is that of a uniformly curved rod, but the "
+            f"held curvature within {reach * 100:.3g} cm of the freed point differs from its value there "
+            f"(kappa0 = {kappa0:.3g} 1/m) by up to {100 * spread:.3g} % (at most "
+            f"{100 * SIMILARITY_UNIFORMITY:g} %){why}")
+
+
+def _no_window_note(result: ReleaseResult) -> str:
+    """Why a release has no similarity window: its bounds [s] the wrong way round."""
+    return (f"no similarity window: the curvature peak passes {WINDOW_MAX_FRACTION:g} of the free length "
+            f"at {result.window[1] * 1e6:.3g} us, before {WINDOW_MIN_EDGES} edges from the freed point and "
+            f"{WINDOW_MIN_OPENINGS} crack opening times ({result.window[0] * 1e6:.3g} us): a longer free "
+            "length (--mode end), a finer mesh or --fracture-model paper")
+
+
 def _measure(result: ReleaseResult, criterion: str) -> None:
-    """Fill in the overshoot, its time and place, the similarity error and the second fracture."""
+    """Fill in the overshoot, its time and place, the similarity error and the second fracture,
+    the overshoot only where the similarity solution applies (overshoot_note: why not)."""
     dyn = result.dynamics
     mat = dyn.final.material
     distance, near = result.distances()
     in_window = (dyn.times >= result.window[0]) & (dyn.times <= result.window[1])
-    if np.any(in_window):  # none where the free length is too short for the mesh or the opening time
+    if result.overshoot_note is None and not np.any(in_window):
+        result.overshoot_note = _no_window_note(result)
+    if result.overshoot_note is None:
         ratio = dyn.curvature[np.ix_(in_window, near)] / result.initial_curvature
         k, j = np.unravel_index(int(np.argmax(ratio)), ratio.shape)
         result.overshoot = float(ratio[k, j])
