@@ -77,10 +77,10 @@ CASCADE_SETTINGS = {
     "seed": Setting("int", None, "random seed of the strength and shape disorder, an integer >= 0",
                     "a fresh random draw", "SEED"),
     "strength-disorder": Setting("dimensionless", 0.0, "relative spread of sigma_c along the rod, "
-                                 "e.g. 2percent or 0.02", "0"),
+                                 "0 to 0.3, e.g. 2percent or 0.02", "0"),
     "weibull-modulus": Setting("dimensionless", None, "Weibull modulus m of the joint strengths, instead "
                                "of --strength-disorder: the weakest joint of the rod has scale sigma_c, a "
-                               "segment of length l scale sigma_c (l / L)^(-1/m), e.g. 6", "none: no Weibull "
+                               "segment of length l scale sigma_c (l / L)^(-1/m), 1 to 200, e.g. 6", "none: no Weibull "
                                "strength", "MODULUS"),
     "shape-disorder": Setting("length", 0.0, "RMS amplitude of a smooth shape imperfection, relaxed to "
                               "equilibrium before the fracture test, e.g. 0.1mm", "0 m"),
@@ -94,8 +94,9 @@ CASCADE_SETTINGS = {
 
 
 #: --critical-stress of the commands that predict the fracture point with it
-PREDICT_HELP = ("predict: bend until the peak stress reaches the critical stress sigma_c (unless "
-                "--end-distance replays a measured trial), e.g. 19MPa")
+PREDICT_HELP = ("predict: bend until the peak stress reaches the critical stress sigma_c (with "
+                "--strength-disorder or --weibull-modulus: until a joint's stress reaches its own strength, "
+                "drawn at the scale sigma_c), unless --end-distance replays a measured trial, e.g. 19MPa")
 
 
 RUN_SETTINGS = {
