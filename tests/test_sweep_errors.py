@@ -225,7 +225,7 @@ def test_sigint_stops_a_sweep_with_exit_130_and_a_rerun_completes_it(capfd, tmp_
     assert proc.returncode == 130, stderr
     saved = len(records(out))
     assert 3 <= saved < n and stdout == ""
-    assert stderr.splitlines() == [f"rodbreak: interrupted: {saved} of {n} points are saved in {out}; "
+    assert stderr.splitlines() == [f"rodbreak: interrupted; {saved} of {n} points are saved in {out}: "
                                    "rerun the same command to resume"]
     assert set(pd.read_csv(out / "results.csv")["status"]) == {"ok", "pending"}
     stamps = {p.name: p.stat().st_mtime_ns for p in records(out)}

@@ -23,11 +23,11 @@ import numpy as np
 import pandas as pd
 
 from . import analysis, io, theory
-from .material import ParameterError, preset
+from .material import ParameterError, preset, require_nonnegative
 from .theory import REFERENCE_SPEED
 from .plots import (agreement_caption, plot_cascade_history, plot_cascade_snapshots,
                     plot_critical_ellipse, plot_phase_diagram, plot_quench_scaling, save_figure)
-from .sweep import ensemble_points, grid_points, run_sweep
+from .sweep import check_where, ensemble_points, grid_points, run_sweep
 from .io.tables import with_units
 from .sweep.store import file_table
 
@@ -97,6 +97,48 @@ def model_axes(fracture_model: str) -> dict:
     return {"fracture_model": [fracture_model], **({"n_elements": [50]} if fracture_model == "paper" else {})}
 
 
+def checked_points(points: list[dict], where: str) -> list[dict]:
+    """points, each distinct one checked as run_point reads it (sweep.config.validate_points) before
+    any of them runs: ParameterError naming where and the first bad point."""
+    from .sweep.config import validate_points
+
+    varying = [name for name in points[0] if name not in ("index", "seed")
+               and len({json.dumps(p.get(name), default=str) for p in points}) > 1]
+    validate_points(points, varying, where, ParameterError)
+    return points
+
+
+def phase_diagram_points(twists, end_distances, *, min_fragment_length: float = 0.03, samples: int = 1,
+                         strength_disorder: float = 0.0, seed: int = 1, material: str = "spaghetti",
+                         fracture_model: str = "dynamic") -> list[dict]:
+    """The points of phase_diagram_experiment (twists [rad] x end distances [m], samples with their
+    seeds where there are several or strength disorder), each checked before any runs (checked_points)."""
+    require_nonnegative("strength_disorder", strength_disorder)
+    points = grid_points(protocol=["twist"], material=[material], twist=list(map(float, twists)),
+                         end_distance=list(map(float, end_distances)),
+                         min_fragment_length=[float(min_fragment_length)],
+                         **model_axes(fracture_model))
+    if samples > 1 or strength_disorder > 0:
+        points = ensemble_points(points, samples, seed,
+                                 {"strength_disorder": ("fixed", float(strength_disorder))})
+    return checked_points(points, "phase diagram")
+
+
+def quench_points(speeds, *, samples: int = 2, strength_disorder: float = 0.02, seed: int = 3,
+                  material: str = "spaghetti", fracture_model: str = "dynamic") -> list[dict]:
+    """The points of quench_experiment (speeds [m/s], at least 3 different, x samples with their
+    seeds), each checked before any runs (checked_points)."""
+    speeds = [float(v) for v in speeds]
+    if len(set(speeds)) < 3:
+        raise ParameterError(f"speeds must hold at least 3 different speeds for the power-law fits, "
+                             f"got {len(set(speeds))}")
+    require_nonnegative("strength_disorder", strength_disorder)
+    points = ensemble_points(grid_points(protocol=["quench"], material=[material], speed=speeds,
+                                         **model_axes(fracture_model)), samples, seed,
+                             {"strength_disorder": ("fixed", float(strength_disorder))})
+    return checked_points(points, "quench")
+
+
 def phase_diagram_experiment(folder, twists, end_distances, *, min_fragment_length: float = 0.03,
                              samples: int = 1, strength_disorder: float = 0.0, seed: int = 1,
                              material: str = "spaghetti", workers: int | None = None,
@@ -106,13 +148,9 @@ def phase_diagram_experiment(folder, twists, end_distances, *, min_fragment_leng
     diagram of fragment number over (Tw, kappa_c) with the Eq. 3 curve and the Eq. 7 line drawn
     with C measured in the same sweep (paper Fig. 1e)."""
     folder = Path(folder)
-    points = grid_points(protocol=["twist"], material=[material], twist=list(map(float, twists)),
-                         end_distance=list(map(float, end_distances)),
-                         min_fragment_length=[float(min_fragment_length)],
-                         **model_axes(fracture_model))
-    if samples > 1 or strength_disorder > 0:
-        points = ensemble_points(points, samples, seed,
-                                 {"strength_disorder": ("fixed", float(strength_disorder))})
+    points = phase_diagram_points(twists, end_distances, min_fragment_length=min_fragment_length,
+                                  samples=samples, strength_disorder=strength_disorder, seed=seed,
+                                  material=material, fracture_model=fracture_model)
     table = run_sweep(TASK, points, folder / "sweep", workers=workers, scheduler=scheduler,
                       progress=progress)
     ok = _ok(table)
@@ -156,8 +194,8 @@ def critical_ellipse_experiment(folder, twists, *, samples: int = 3, sigma_c: fl
                              "sampled rods would yield in pure torsion")
     base = grid_points(protocol=["twist"], material=[material], twist=list(map(float, twists)),
                        min_fragment_length=[float(min_fragment_length)], duration=[2e-4])
-    points = ensemble_points(base, samples, seed,
-                             {"sigma_c": ("normal", float(sigma_c), float(sigma_c * sigma_c_spread))})
+    points = checked_points(ensemble_points(base, samples, seed, {
+        "sigma_c": ("normal", float(sigma_c), float(sigma_c * sigma_c_spread))}), "critical ellipse")
     table = run_sweep(TASK, points, folder / "sweep", workers=workers, scheduler=scheduler,
                       progress=progress)
     ok = _ok(table)
@@ -194,12 +232,8 @@ def quench_experiment(folder, speeds, *, samples: int = 2, strength_disorder: fl
     lambda(v) is the model's input; N(v) and its exponent (paper: 1/4) are its prediction, and
     the mean N at the slowest speed is reported against the paper's "fewer than three" at 1 mm/s."""
     folder = Path(folder)
-    if len(set(map(float, speeds))) < 3:
-        raise ParameterError(f"speeds must hold at least 3 different speeds for the power-law fits, got {len(set(speeds))}")
-    points = ensemble_points(grid_points(protocol=["quench"], material=[material],
-                                         speed=list(map(float, speeds)),
-                                         **model_axes(fracture_model)), samples, seed,
-                             {"strength_disorder": ("fixed", float(strength_disorder))})
+    points = quench_points(speeds, samples=samples, strength_disorder=strength_disorder, seed=seed,
+                           material=material, fracture_model=fracture_model)
     table = run_sweep(TASK, points, folder / "sweep", workers=workers, scheduler=scheduler,
                       progress=progress)
     ok = _ok(table)
@@ -348,6 +382,7 @@ def reproduce(out_dir, *, full: bool = False, workers: int | None = None, schedu
     sample sizes); rerunning resumes unfinished sweeps. Writes report.json (write_report) and
     returns the report, its paths as made and the path of report.json under 'report'."""
     out = Path(out_dir)
+    check_where(workers, scheduler)  # before any folder is made
     out.mkdir(parents=True, exist_ok=True)
     size = FULL if full else QUICK
     common = dict(workers=workers, scheduler=scheduler, progress=progress)

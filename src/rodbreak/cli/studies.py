@@ -3,12 +3,14 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Optional
 
 import typer
 
-from ..units import UserError, parse_quantity, parse_range
+from ..material import ParameterError
+from ..units import UserError, parse_quantity, parse_range, shown
 from .output import emit
 from .progress import SweepWatch, feedback_for, note_compiling
 from .settings import CASCADE_SETTINGS, JSON_HELP, help_text, load_config
@@ -31,11 +33,13 @@ MODEL_HELP = CASCADE_SETTINGS["fracture-model"].help
 def sweep(
     ctx: typer.Context,
     config: Path = typer.Argument(..., metavar="CONFIG", show_default=False, help=help_text(
-        "TOML file of the sweep: protocol (twist or quench), samples (per grid point) and seed, and the "
-        "tables [grid] (axes: lists or 'start:stop:count' ranges), [fixed] (one value each) and "
-        "[distributions] (normal, lognormal, uniform or fixed, drawn per sample); values take units, "
-        "e.g. twist = \"0deg:300deg:4\"")),
-    out: Path = Opt(..., "--out", metavar="DIR", help=help_text(OUT_HELP)),
+        "TOML file of the sweep: protocol (twist, quench or impact), samples (per grid point) and seed (each "
+        "point's own seed derives from it and the point's index: a column of the table), and the tables "
+        "[grid] (axes: lists or 'start:stop:count' ranges), [fixed] (one value each) and [distributions] "
+        "(['normal', mean, sd], ['lognormal', median, sigma], ['uniform', low, high], ['weibull', scale, "
+        "modulus] or ['fixed', value], drawn per sample; sigma and the modulus are plain numbers, and "
+        "mean +- 5 sd must stay valid); values take units, e.g. twist = \"0deg:300deg:4\"")),
+    out: str = Opt(..., "--out", metavar="DIR", help=help_text(OUT_HELP)),
     workers: Optional[int] = Opt(None, metavar="N", help=help_text(WORKERS_HELP, "all cores")),
     scheduler: Optional[str] = Opt(None, metavar="ADDRESS", help=help_text(SCHEDULER_HELP, NO_SCHEDULER)),
     retry_errors: bool = Opt(False, "--retry-errors", metavar="", help=help_text(
@@ -46,30 +50,86 @@ def sweep(
 
     The whole config is checked before any point runs (bad input: exit code 2).
     Points that failed give exit code 1, the table written: --retry-errors runs just those again.
-    Ctrl-C (exit code 130) keeps the finished points: rerun the same command to resume."""
-    from ..sweep import run_sweep, saved_points
+    Ctrl-C (exit code 130) or SIGTERM (143) keeps the finished points: rerun the same command to resume."""
+    from ..sweep import run_sweep
     from ..sweep.config import sweep_points
 
-    try:
-        points = sweep_points(load_config(config))
-        with feedback_for(ctx, as_json) as feedback:
-            note_compiling(feedback, scheduler)
-            feedback.watch(SweepWatch(feedback, out, "sweep"))
-            table = run_sweep("rodbreak.protocols:run_point", points, out, workers=workers,
-                              scheduler=scheduler, progress=False, retry_errors=retry_errors)
-    except KeyboardInterrupt:
-        done, total = saved_points(out)
-        typer.echo(f"rodbreak: interrupted: {done} of {total} points are saved in {out}; rerun the same "
-                   "command to resume" if total else "rodbreak: interrupted before any point ran", err=True)
-        raise SystemExit(130) from None
-    emit(sweep_summary(table, out), as_json, "rodbreak sweep")
+    folder = output_folder(out)
+    points = sweep_points(load_config(config))
+    check_where_options(workers, scheduler)
+    with saved_on_stop(folder), feedback_for(ctx, as_json) as feedback:
+        note_compiling(feedback, scheduler)
+        feedback.watch(SweepWatch(feedback, folder, "sweep"))
+        table = run_sweep("rodbreak.protocols:run_point", points, folder, workers=workers,
+                          scheduler=scheduler, progress=False, retry_errors=retry_errors)
+    emit(sweep_summary(table, folder), as_json, "rodbreak sweep")
     failed = table.loc[table["status"] == "error", "error"]
     if len(failed):
         first = (str(failed.iloc[0]).strip().splitlines() or ["unknown error"])[0]
         first = first if len(first) <= 200 else first[:197] + "..."
         typer.echo(f"rodbreak: {len(failed)} of {len(table)} points failed (first: {first}); "
-                   f"rerun with --retry-errors to run them again (table: {out / 'results.csv'})", err=True)
+                   f"rerun with --retry-errors to run them again (table: {folder / 'results.csv'})", err=True)
         raise SystemExit(1)
+
+
+def output_folder(text: str, option: str = "--out") -> Path:
+    """The folder an --out option names; UserError for an empty or blank one (a Path of '' is the
+    current directory, which the user did not name)."""
+    if not text.strip():
+        raise UserError(f"{option} must name a folder, got {shown(text)}; give '.' for the current directory")
+    return Path(text)
+
+
+def check_where_options(workers: int | None, scheduler: str | None) -> None:
+    """--workers (an integer >= 1) and --scheduler (a Dask address that answers), checked before any
+    output or folder (sweep.check_where)."""
+    from ..sweep import check_where
+
+    if workers is not None and workers < 1:
+        raise UserError(f"--workers must be an integer >= 1 (1: in this process; default: all cores), got {workers}")
+    check_where(workers, scheduler)
+
+
+def saved_on_stop(out: Path, patterns: Sequence[str] = (".",)):
+    """The block of a study whose sweeps (in the folders under out that patterns name) keep their
+    finished points: Ctrl-C or SIGTERM there ends the command with one line saying how many are saved
+    (stopping.saved_on_interrupt, stopping.sweeps_saved)."""
+    from .stopping import saved_on_interrupt, sweeps_saved
+
+    return saved_on_interrupt(sweeps_saved(out, patterns))
+
+
+def option_checks(base: dict, options: Sequence[tuple[str, str, Sequence]]) -> None:
+    """Each option's values (the option as typed, the point setting it sets, its values in SI)
+    checked as a sweep point reads them (protocols.validate_point) on base with the values of the
+    options checked before it, before any folder or point: UserError naming the option."""
+    from ..protocols import validate_point
+
+    known = dict(base)
+    for option, setting, values in options:
+        for value in values:
+            try:
+                validate_point({**known, setting: value})
+            except ParameterError as exc:
+                raise UserError(f"{option}: {exc}") from None
+        known[setting] = values[0]
+
+
+def model_option(fracture_model: str) -> dict:
+    """The sweep axes of --fracture-model (reproduce.model_axes), one value each; UserError naming it."""
+    from ..reproduce import model_axes
+
+    try:
+        return {name: values[0] for name, values in model_axes(fracture_model).items()}
+    except ParameterError:
+        raise UserError(f"--fracture-model must be 'dynamic' or 'paper', got {shown(fracture_model)}") from None
+
+
+def seed_option(seed: int) -> int:
+    """--seed: an integer >= 0."""
+    if seed < 0:
+        raise UserError(f"--seed must be an integer >= 0, got {seed}")
+    return seed
 
 
 def sweep_summary(table, out: Path) -> dict:
@@ -82,7 +142,7 @@ def sweep_summary(table, out: Path) -> dict:
 
 def phase_diagram(
     ctx: typer.Context,
-    out: Path = Opt(..., "--out", metavar="DIR", help=help_text(OUT_HELP)),
+    out: str = Opt(..., "--out", metavar="DIR", help=help_text(OUT_HELP)),
     twist: str = Opt("0deg:345deg:8", metavar="ANGLES", help=help_text(
         "twists Tw of the grid: 'start:stop:count' or a comma list, e.g. 0deg,300deg")),
     end_distance: str = Opt("16.5cm:23.5cm:8", metavar="LENGTHS", help=help_text(
@@ -102,15 +162,22 @@ def phase_diagram(
     """Fragment number over (twist, kappa_c) with the Eq. 3 curve and the Eq. 7 line (Fig. 1e)."""
     from ..reproduce import phase_diagram_experiment
 
+    folder = output_folder(out)
     twists = parse_range(twist, "angle", "--twist")
     end_distances = parse_range(end_distance, "length", "--end-distance")
     lam = parse_quantity(min_fragment_length, "length", "--min-fragment-length")
     spread = parse_quantity(strength_disorder, "dimensionless", "--strength-disorder")
-    with feedback_for(ctx, as_json) as feedback:
+    option_checks({"protocol": "twist", **model_option(fracture_model)}, [
+        ("--material", "material", [material]), ("--min-fragment-length", "min_fragment_length", [lam]),
+        ("--twist", "twist", twists), ("--end-distance", "end_distance", end_distances),
+        ("--strength-disorder", "strength_disorder", [spread])])
+    samples, seed = at_least_one("--samples", samples), seed_option(seed)
+    check_where_options(workers, scheduler)
+    with saved_on_stop(folder, ("sweep",)), feedback_for(ctx, as_json) as feedback:
         note_compiling(feedback, scheduler)
-        feedback.watch(SweepWatch(feedback, out, "phase diagram", ("sweep",)))
+        feedback.watch(SweepWatch(feedback, folder, "phase diagram", ("sweep",)))
         summary = phase_diagram_experiment(
-            out, twists, end_distances, min_fragment_length=lam, samples=at_least_one("--samples", samples),
+            folder, twists, end_distances, min_fragment_length=lam, samples=samples,
             strength_disorder=spread, seed=seed, material=material, workers=workers, scheduler=scheduler,
             progress=False, fracture_model=fracture_model)
     emit(summary, as_json, "rodbreak phase-diagram")
@@ -118,7 +185,7 @@ def phase_diagram(
 
 def quench(
     ctx: typer.Context,
-    out: Path = Opt(..., "--out", metavar="DIR", help=help_text(OUT_HELP)),
+    out: str = Opt(..., "--out", metavar="DIR", help=help_text(OUT_HELP)),
     speeds: str = Opt("1mm/s,3mm/s,10mm/s,30mm/s,100mm/s,500mm/s", metavar="SPEEDS", help=help_text(
         "quench speeds v, at least 3 different: a comma list or 'start:stop:count', e.g. 1mm/s,30mm/s,0.5m/s")),
     samples: int = Opt(2, metavar="N", help=help_text("samples per speed")),
@@ -137,17 +204,25 @@ def quench(
     (Fig. 2d,e); lambda(v) is the model's input, N(v) its prediction."""
     from ..reproduce import quench_experiment
 
+    folder = output_folder(out)
     velocities = parse_range(speeds, "speed", "--speeds")
     spread = parse_quantity(strength_disorder, "dimensionless", "--strength-disorder")
-    with feedback_for(ctx, as_json) as feedback:
+    option_checks({"protocol": "quench", **model_option(fracture_model)}, [
+        ("--speeds", "speed", velocities), ("--material", "material", [material]),
+        ("--strength-disorder", "strength_disorder", [spread])])
+    if len(set(velocities)) < 3:
+        raise UserError(f"--speeds must hold at least 3 different speeds for the power-law fits, "
+                        f"got {len(set(velocities))}: {speeds}")
+    samples, seed = at_least_one("--samples", samples), seed_option(seed)
+    check_where_options(workers, scheduler)
+    with saved_on_stop(folder, ("sweep",)), feedback_for(ctx, as_json) as feedback:
         note_compiling(feedback, scheduler)
-        feedback.watch(SweepWatch(feedback, out, "quench", ("sweep",)))
-        summary = quench_experiment(out, velocities, samples=at_least_one("--samples", samples),
-                                    strength_disorder=spread, seed=seed, material=material,
-                                    workers=workers, scheduler=scheduler, progress=False,
+        feedback.watch(SweepWatch(feedback, folder, "quench", ("sweep",)))
+        summary = quench_experiment(folder, velocities, samples=samples, strength_disorder=spread, seed=seed,
+                                    material=material, workers=workers, scheduler=scheduler, progress=False,
                                     fracture_model=fracture_model)
         if movie:
-            summary["movies"] = quench_movies(out, (min(velocities), max(velocities)), material,
+            summary["movies"] = quench_movies(folder, (min(velocities), max(velocities)), material,
                                               fracture_model, feedback)
     emit(summary, as_json, "rodbreak quench")
 
@@ -172,7 +247,7 @@ def quench_movies(out: Path, speeds, material: str, fracture_model: str, feedbac
 
 def reproduce(
     ctx: typer.Context,
-    out: Path = Opt(Path("rodbreak-paper"), "--out", metavar="DIR", help=help_text(OUT_HELP)),
+    out: str = Opt("rodbreak-paper", "--out", metavar="DIR", help=help_text(OUT_HELP)),
     full: bool = Opt(False, "--full", metavar="", help=help_text(
         "the paper's sample sizes (long) instead of the quick set (a few minutes)")),
     workers: Optional[int] = Opt(None, metavar="N", help=help_text(WORKERS_HELP, "all cores")),
@@ -182,11 +257,14 @@ def reproduce(
     """The paper's figures: phase diagram, critical ellipse, cascades and movies, quench scaling."""
     from ..reproduce import reproduce as run_all
 
-    with feedback_for(ctx, as_json) as feedback:
+    folder = output_folder(out)
+    check_where_options(workers, scheduler)
+    sweeps = ("*/sweep", "*/*/sweep")
+    with saved_on_stop(folder, sweeps), feedback_for(ctx, as_json) as feedback:
         note_compiling(feedback, scheduler)
         feedback.stage(f"reproduce: the paper's figures, {'full' if full else 'quick'} set")
-        feedback.watch(SweepWatch(feedback, out, "reproduce", ("*/sweep", "*/*/sweep"), every=False))
-        report = run_all(out, full=full, workers=workers, scheduler=scheduler, progress=False)
+        feedback.watch(SweepWatch(feedback, folder, "reproduce", sweeps, every=False))
+        report = run_all(folder, full=full, workers=workers, scheduler=scheduler, progress=False)
     if as_json:
         emit(report, True, "")
         return
@@ -200,7 +278,7 @@ def reproduce(
     for name in ("phase_diagram", "quench"):
         emit({k: v for k, v in report["paper_model"][name].items() if k != "files"}, False,
              f"{name.replace('_', ' ')}, paper model")
-    typer.echo(f"figures, movies, tables and report.json in {out}")
+    typer.echo(f"figures, movies, tables and report.json in {folder}")
 
 
 def at_least_one(name: str, value: int) -> int:

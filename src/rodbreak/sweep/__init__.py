@@ -25,10 +25,10 @@ sweep config as points, for ``rodbreak sweep``; imported on its own, as it needs
 
 from .cluster import SCHEDULER_TIMEOUT, SchedulerError, check_scheduler
 from .points import DISTRIBUTIONS, MAX_POINTS, check_point_count, ensemble_points, grid_points, list_points, point_key
-from .runner import run_sweep
+from .runner import check_where, run_sweep
 from .store import SweepError, collect_results, saved_points
 from .tasks import execute, load_task, task_path
 
 __all__ = ["grid_points", "list_points", "ensemble_points", "run_sweep", "collect_results", "point_key",
            "task_path", "load_task", "execute", "SweepError", "SchedulerError", "DISTRIBUTIONS",
-           "MAX_POINTS", "SCHEDULER_TIMEOUT", "check_point_count", "check_scheduler", "saved_points"]
+           "MAX_POINTS", "SCHEDULER_TIMEOUT", "check_point_count", "check_scheduler", "check_where", "saved_points"]

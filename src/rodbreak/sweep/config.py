@@ -3,7 +3,9 @@ before any point is built or run.
 
 Top-level keys: protocol, samples (per grid point), seed, and the tables [grid] (axes: lists or
 'start:stop:count' ranges), [fixed] (one value each) and [distributions] (normal / lognormal / weibull /
-uniform / fixed, drawn per sample). Setting values carry units, parsed with pint (rodbreak.units).
+uniform / fixed, drawn per sample). Setting values carry units, parsed with pint (rodbreak.units);
+a distribution's parameters carry the setting's unit, except a lognormal's sigma and a Weibull
+modulus, which are plain numbers. Every point gets its own seed from the config's seed and its index.
 """
 
 from __future__ import annotations
@@ -13,23 +15,34 @@ import math
 
 from ..material import ParameterError
 from ..protocols import POINT_KINDS, PROTOCOLS, validate_point
-from ..units import PLAIN_KINDS, UserError, parse_quantity, parse_range, parse_setting, shown
-from .points import check_point_count, ensemble_points, grid_points
+from ..units import DIMENSIONS, PLAIN_KINDS, UserError, parse_quantity, parse_range, parse_setting, shown
+from .points import check_distribution, check_point_count, ensemble_points, grid_points
 
 SWEEP_SECTIONS = ("protocol", "samples", "seed", "grid", "fixed", "distributions")
 #: kind of each setting a [grid], [fixed] or [distributions] entry may set (protocols.POINT_KINDS
 #: less the top-level protocol and seed)
 SETTING_KINDS = {name: kind for name, kind in POINT_KINDS.items() if name not in ("protocol", "seed")}
+#: the parameters of each distribution of [distributions], in order
+DISTRIBUTION_PARAMETERS = {"normal": ("mean", "sd"), "lognormal": ("median", "sigma"), "uniform": ("low", "high"),
+                           "weibull": ("scale", "modulus"), "fixed": ("value",)}
+#: the distribution parameters that are plain numbers, whatever the setting's kind (the others carry its unit)
+PLAIN_PARAMETERS = ("sigma", "modulus")
+#: the probability a distribution's draws may leave the range checked before any point runs, at each end:
+#: a normal's mean +- 5 sd (scipy.stats.norm.sf(5))
+TAIL = 2.866515718791933e-07
+#: settings that name one thing twice: giving both would leave one of them unused
+ALIASES = (("critical_stress", "sigma_c"),)
 
 
-def point_value(name: str, value) -> object:
-    """One sweep setting in SI (units parsed with pint); UserError for an unknown setting."""
+def point_value(name: str, value, label: str | None = None) -> object:
+    """One sweep setting in SI (units parsed with pint, rodbreak.units), messages naming label (default
+    the setting); UserError for an unknown setting."""
     if name not in SETTING_KINDS:
         raise UserError(f"sweep config: unknown setting {name!r}; valid: {', '.join(SETTING_KINDS)}")
     kind = SETTING_KINDS[name]
     if kind in PLAIN_KINDS:
-        return parse_setting(value, kind, f"--{name}")
-    return parse_quantity(value, kind, name)
+        return parse_setting(value, kind, label or f"--{name}")
+    return parse_quantity(value, kind, label or name)
 
 
 def config_table(config: dict, section: str) -> dict:
@@ -78,10 +91,66 @@ def axis_values(name: str, values) -> list:
 
 
 def distribution(name: str, spec) -> tuple:
-    """A [distributions] entry ['kind', a, b] with its values in SI; UserError unless a list."""
-    if not isinstance(spec, list) or not spec:
-        raise UserError(f"sweep config: distribution of {name} must be a list like ['normal', mean, sd]")
-    return (str(spec[0]), *(point_value(name, v) for v in spec[1:]))
+    """A [distributions] entry ['kind', a, b] with its values in SI: each parameter of the kind of its
+    DISTRIBUTION_PARAMETERS entry (the setting's own kind, or a plain number: a lognormal's sigma, a
+    Weibull modulus), checked (points.check_distribution); UserError naming the entry."""
+    where = f"sweep config: [distributions] {name}"
+    forms = "; ".join(f"['{kind}', {', '.join(names)}]" for kind, names in DISTRIBUTION_PARAMETERS.items())
+    if not isinstance(spec, list) or not spec or not isinstance(spec[0], str) \
+            or spec[0] not in DISTRIBUTION_PARAMETERS:
+        raise UserError(f"{where} must be a list, one of {forms}, got {shown(spec)}")
+    kind, names = spec[0], DISTRIBUTION_PARAMETERS[spec[0]]
+    if len(spec) != len(names) + 1:
+        raise UserError(f"{where}: a {kind} distribution takes {len(names)} value(s), "
+                        f"['{kind}', {', '.join(names)}], got {shown(spec)}")
+    if kind != "fixed" and SETTING_KINDS.get(name, "str") in PLAIN_KINDS:
+        point_value(name, spec[1])  # an unknown setting is named as such
+        raise UserError(f"{where}: {name} is not a quantity, so it can only be ['fixed', value], got {shown(spec)}")
+    values = tuple(parse_quantity(value, "dimensionless", f"{where}: the {kind} {parameter} (a plain number)")
+                   if parameter in PLAIN_PARAMETERS else point_value(name, value, f"{where}: the {kind} {parameter}")
+                   for parameter, value in zip(names, spec[1:]))
+    try:
+        check_distribution(name, (kind, *values))
+    except ParameterError as exc:
+        raise UserError(f"{where}: {exc}") from None
+    return (kind, *values)
+
+
+def distribution_range(spec: tuple) -> tuple[float, float]:
+    """(low, high) that a checked distribution draws outside of with probability at most TAIL each
+    (its TAIL and 1 - TAIL quantiles, scipy.stats; a uniform's bounds; a fixed value twice)."""
+    from scipy import stats
+
+    kind, args = spec[0], spec[1:]
+    if kind == "fixed":
+        return args[0], args[0]
+    if kind == "uniform":
+        return float(args[0]), float(args[1])
+    law = {"normal": lambda: stats.norm(args[0], args[1]),
+           "lognormal": lambda: stats.lognorm(args[1], scale=args[0]),
+           "weibull": lambda: stats.weibull_min(args[1], scale=args[0])}[kind]()
+    return float(law.ppf(TAIL)), float(law.isf(TAIL))
+
+
+def check_ranges(bases: list[dict], distributions: dict[str, tuple], given: dict) -> None:
+    """UserError unless each distribution's range (distribution_range) is valid on every distinct base
+    point (protocols.validate_point with the value at either end): a normal that can draw a negative
+    critical stress or Weibull modulus is refused, not truncated (given: the entries as written)."""
+    distinct = {json.dumps(base, sort_keys=True, default=str): base for base in bases}.values()
+    for name, spec in distributions.items():
+        if spec[0] == "fixed":
+            continue
+        unit = DIMENSIONS[SETTING_KINDS[name]][0]
+        for end, value in zip(("low", "high"), distribution_range(spec)):
+            for base in distinct:
+                try:
+                    validate_point({**{k: v for k, v in base.items() if k != "index"}, name: value})
+                except ParameterError as exc:
+                    raise UserError(
+                        f"sweep config: [distributions] {name} = {shown(given[name])} can draw {name} = "
+                        f"{value:.4g}{f' {unit}' if unit else ''} (its {end} end: probability {TAIL:.1e} "
+                        f"beyond): {exc}; narrow it, or draw from one that stays in range (lognormal or "
+                        "weibull for a positive setting)") from None
 
 
 def describe(point: dict, names) -> str:
@@ -100,9 +169,11 @@ def check_count(sizes: dict[str, int], samples: int, ensemble: bool) -> None:
         raise UserError(f"sweep config: {exc}") from None
 
 
-def validate_points(points: list[dict], varying: list[str]) -> None:
-    """protocols.validate_point on each distinct point (ensemble samples differ only in their
-    seed); UserError naming the first bad point by its index and varying settings."""
+def validate_points(points: list[dict], varying: list[str], where: str = "sweep config",
+                    error: type[Exception] = UserError) -> None:
+    """protocols.validate_point on each distinct point (ensemble samples may differ only in their
+    seed); error (UserError, or ParameterError for the library) naming where and the first bad point
+    by its index and varying settings."""
     checked = set()
     for point in points:
         signature = json.dumps({k: v for k, v in point.items() if k not in ("index", "sample", "seed")},
@@ -113,18 +184,23 @@ def validate_points(points: list[dict], varying: list[str]) -> None:
         try:
             validate_point(point)
         except ParameterError as exc:
-            raise UserError(f"sweep config: point {point['index']}{describe(point, varying)}: {exc}") from None
+            raise error(f"{where}: point {point['index']}{describe(point, varying)}: {exc}") from None
 
 
 def sweep_points(config: dict) -> list[dict]:
     """The points of a sweep config: protocol, [grid] axes (lists or 'a:b:n' ranges), [fixed]
     settings, samples per grid point with [distributions] (normal/lognormal/uniform/weibull/fixed) and a seed.
 
-    The whole config is checked before any point is built or run: the sections' types, samples
-    (an integer >= 1) and seed (>= 0), the protocol, the number of points (at most
-    sweep.MAX_POINTS, estimated before the grid is built) and every distinct point's settings
-    (protocols.validate_point: the material, the protocol's required settings, ranges);
-    UserError naming the first problem."""
+    Every point gets its own seed, derived from the config's seed and the point's grid index and
+    sample (points.ensemble_points), so that a sweep with disorder gives the same fragments on every
+    run; the seed is a column of the table. The whole config is checked before any point is built
+    or run: the sections' types, samples (an integer >= 1) and seed (>= 0), the protocol, settings
+    given twice (in two sections, or under two names: critical_stress and sigma_c), the number of
+    points (at most sweep.MAX_POINTS, estimated before the grid is built), each distribution's
+    parameters (their units: a Weibull modulus and a lognormal's sigma are plain numbers) and its
+    range (check_ranges: mean +- 5 sd of a normal must be valid settings), and every distinct
+    point's settings (protocols.validate_point: the material, the protocol's required settings,
+    ranges); UserError naming the first problem."""
     config = {str(k).replace("-", "_"): v for k, v in config.items()}
     unknown = sorted(set(config) - set(SWEEP_SECTIONS))
     if unknown:
@@ -135,20 +211,37 @@ def sweep_points(config: dict) -> list[dict]:
                         f"got {shown(protocol)}")
     samples = config_integer(config, "samples", 1, 1)
     seed = config_integer(config, "seed", 0, 0)
-    grid, fixed = config_table(config, "grid"), config_table(config, "fixed")
-    distribution_specs = config_table(config, "distributions")
-    both = sorted(set(grid) & set(fixed))
-    if both:
-        raise UserError(f"sweep config: {', '.join(both)} in both [grid] and [fixed]; give each setting once")
+    sections = {section: config_table(config, section) for section in ("grid", "fixed", "distributions")}
+    check_given_once(sections)
+    grid, fixed, distribution_specs = sections["grid"], sections["fixed"], sections["distributions"]
     ensemble = samples > 1 or bool(distribution_specs)
     sizes = {name: axis_size(name, values) for name, values in grid.items()}
     check_count(sizes, samples, ensemble)
     axes = {"protocol": [protocol], **{name: axis_values(name, values) for name, values in grid.items()},
             **{name: [point_value(name, value)] for name, value in fixed.items()}}
-    points = grid_points(**axes)
+    bases = grid_points(**axes)
     distributions = {name: distribution(name, spec) for name, spec in distribution_specs.items()}
-    if ensemble:
-        points = ensemble_points(points, samples, seed, distributions)
+    check_ranges(bases, distributions, distribution_specs)
+    points = ensemble_points(bases, samples, seed, distributions)
+    if not ensemble:  # one sample per grid point: no sample label
+        points = [{k: v for k, v in point.items() if k != "sample"} for point in points]
     varying = [name for name in grid if sizes[name] > 1] + sorted(distributions) + (["sample"] if ensemble else [])
     validate_points(points, varying)
     return points
+
+
+def check_given_once(sections: dict[str, dict]) -> None:
+    """UserError where a setting is in two of the sections [grid], [fixed] and [distributions], or is
+    given under two names of one thing (ALIASES): one of them would go unused."""
+    where = {}
+    for section, table in sections.items():
+        for name in table:
+            if name in where:
+                raise UserError(f"sweep config: {name} in both [{where[name]}] and [{section}]; "
+                                "give each setting once")
+            where[name] = section
+    for names in ALIASES:
+        given = [name for name in names if name in where]
+        if len(given) > 1:
+            raise UserError(f"sweep config: {' and '.join(f'{n} (in [{where[n]}])' for n in given)} are one "
+                            f"setting under {len(given)} names; give one of them")

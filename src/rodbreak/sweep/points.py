@@ -99,7 +99,7 @@ def list_points(records: Iterable[Mapping] | pd.DataFrame) -> list[dict]:
     return points
 
 
-def _check_distribution(name: str, spec: Any) -> None:
+def check_distribution(name: str, spec: Any) -> None:
     """Raise ParameterError unless spec is a valid distribution spec for parameter name."""
     forms = {"normal": "('normal', mean, sd) with sd >= 0",
              "lognormal": "('lognormal', median, sigma) with median > 0, sigma >= 0",
@@ -161,7 +161,7 @@ def ensemble_points(base: Mapping | Sequence[Mapping], n_samples: int, seed: int
         raise ParameterError(f"seed must be an integer >= 0, got {seed!r}")
     distributions = dict(distributions or {})
     for name, spec in distributions.items():
-        _check_distribution(name, spec)
+        check_distribution(name, spec)
     root = np.random.SeedSequence(int(seed))
     single = isinstance(base, Mapping)
     bases = [base] if single else list(base)

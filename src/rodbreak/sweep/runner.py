@@ -59,6 +59,15 @@ def _check_options(workers: Any, retries: Any, retry_errors: Any) -> int:
     return int(workers)
 
 
+def check_where(workers: int | None = None, scheduler: Any = None) -> None:
+    """Check where a sweep would run as run_sweep does (workers; a scheduler, its address probed),
+    before any folder is made or point runs: ParameterError or SchedulerError."""
+    scheduler = check_scheduler(scheduler)
+    if isinstance(scheduler, str):
+        probe_scheduler(scheduler, SCHEDULER_TIMEOUT)
+    _check_options(workers, 0, False)
+
+
 def _todo(points: list[dict], results_dir: Path, retry_errors: bool) -> tuple[list[tuple[str, dict]], int]:
     """([(key, task parameters)] of the points to run, how many are finished) from the records."""
     keys = [point_key(p) for p in points]
@@ -96,6 +105,10 @@ def run_sweep(task: str | Task, points: Iterable[Mapping] | pd.DataFrame, out_di
     points = normalise_points(points)
     workers = _check_options(workers, retries, retry_errors)
     out_dir = Path(out_dir)
+    if (out_dir / store.MANIFEST_NAME).exists():  # an unreadable one is refused before anything is written
+        store.read_manifest(out_dir)
+    else:
+        store.check_no_foreign_results(out_dir)
     results_dir = out_dir / store.RESULTS_DIR
     results_dir.mkdir(parents=True, exist_ok=True)
     with store.exclusive(out_dir):

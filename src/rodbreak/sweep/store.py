@@ -161,11 +161,36 @@ def has_records(results_dir: Path) -> bool:
 
 
 def read_manifest(out_dir: Path) -> dict:
-    """The manifest out_dir/sweep.json."""
+    """The manifest out_dir/sweep.json; SweepError if it is missing, or is not a manifest rodbreak can
+    read (truncated, binary, not JSON, or without a task and its points): the file is left as it is."""
     manifest_file = Path(out_dir) / MANIFEST_NAME
     if not manifest_file.exists():
         raise SweepError(f"out_dir {out_dir} holds no sweep ({MANIFEST_NAME} is missing)")
-    return json.loads(manifest_file.read_text())
+    try:
+        manifest = json.loads(manifest_file.read_bytes().decode("utf-8"))
+        readable = (isinstance(manifest, dict) and isinstance(manifest.get("task"), str)
+                    and isinstance(manifest.get("keys"), list) and isinstance(manifest.get("points"), list)
+                    and len(manifest["keys"]) == len(manifest["points"])
+                    and all(isinstance(key, str) for key in manifest["keys"])
+                    and all(isinstance(point, dict) for point in manifest["points"]))
+    except (ValueError, RecursionError):  # not UTF-8 or not JSON (a truncated or binary file)
+        readable = False
+    if not readable:
+        raise SweepError(f"{manifest_file} is not a sweep record rodbreak can read (truncated, binary or "
+                         "not written by rodbreak); it is left as it is: give a fresh output folder "
+                         "(--out) for this sweep")
+    return manifest
+
+
+def check_no_foreign_results(out_dir: Path) -> None:
+    """SweepError where out_dir holds no sweep.json but records or a table (results.csv or
+    .parquet): files a sweep would overwrite or mix with, that no sweep of rodbreak wrote there."""
+    found = [name for name in TABLE_NAMES if (Path(out_dir) / name).exists()]
+    if has_records(Path(out_dir) / RESULTS_DIR):
+        found.insert(0, f"{RESULTS_DIR}/*.json")
+    if found:
+        raise SweepError(f"out_dir {out_dir} has {' and '.join(found)} but no {MANIFEST_NAME}, so it is not a "
+                         "sweep of rodbreak's and those files are left as they are; use another out_dir (--out)")
 
 
 def write_manifest(out_dir: Path, path: str, points: list[dict]) -> None:
@@ -189,8 +214,8 @@ def write_manifest(out_dir: Path, path: str, points: list[dict]) -> None:
             return
         created = old.get("created", now)
         log.info("%s: extending the sweep from %d to %d points", out_dir, len(old["keys"]), len(keys))
-    elif has_records(out_dir / RESULTS_DIR):
-        raise SweepError(f"out_dir {out_dir} has results but no {MANIFEST_NAME}; use another out_dir")
+    else:
+        check_no_foreign_results(out_dir)
     manifest = {"format": MANIFEST_FORMAT, "task": path, "n_points": len(points), "created": created,
                 "updated": now, "rodbreak": __version__, "keys": keys, "points": points}
     _write_bytes(manifest_file, json.dumps(manifest, indent=1).encode())
