@@ -165,7 +165,9 @@ def point_spec(params: dict) -> PointSpec:
     protocol = params.pop("protocol", "twist")
     if protocol not in PROTOCOLS:
         raise ParameterError(f"protocol must be one of {', '.join(map(repr, PROTOCOLS))}, got {protocol!r}")
-    impact_lam = params.pop("min_fragment_length", None) if protocol == "impact" else None
+    if "critical_stress" in params and "sigma_c" in params:
+        raise ParameterError("critical_stress and sigma_c are the same setting (the critical stress); give one")
+    own_lam = params.pop("min_fragment_length", None) if protocol in ("quench", "impact") else None
     material = preset(params.pop("material", "spaghetti"), **{k: params.pop(k) for k in MATERIAL_KEYS if k in params})
     cascade = _cascade_options(params)
     model = fracture_model(params.pop("fracture_model", None),
@@ -177,9 +179,9 @@ def point_spec(params: dict) -> PointSpec:
     if protocol == "twist":
         settings, lam, sigma = _twist_settings(params, material)
     elif protocol == "quench":
-        settings, lam, sigma = _quench_settings(params, material)
+        settings, lam, sigma = _quench_settings(params, material, own_lam)
     else:
-        settings, lam, sigma = _impact_settings(params, material, impact_lam, twist, cascade)
+        settings, lam, sigma = _impact_settings(params, material, own_lam, twist, cascade)
     if sigma is not None:
         check_twist_below_yield(material, twist, sigma, criterion)
     check_run_size(resolve(material, lam, n_elements, cascade.get("dt"), model, warn=False), cascade)
@@ -192,11 +194,16 @@ def point_spec(params: dict) -> PointSpec:
 def _cascade_options(params: dict) -> dict:
     """run_cascade's options among params (CASCADE_KEYS and seed, taken out of params), checked."""
     from .cascade import check_seed
+    from .strength import check_modulus
 
     options = {k: params.pop(k) for k in CASCADE_KEYS if k in params}
     require_positive("duration", options.get("duration", 2e-3), "s")
     for name in ("strength_disorder", "shape_disorder"):
         require_nonnegative(name, options.get(name, 0.0))
+    if options.get("weibull_modulus") is not None:
+        check_modulus(options["weibull_modulus"])
+        if options.get("strength_disorder", 0.0) > 0.0:
+            raise ParameterError("give strength_disorder or weibull_modulus, not both")
     if not isinstance(options.get("freeze_fragments", True), (bool, np.bool_)):
         raise ParameterError(f"freeze_fragments must be true or false, got {options['freeze_fragments']!r}")
     seed = params.pop("seed", None)
@@ -223,9 +230,10 @@ def _twist_settings(params: dict, material: Material) -> tuple[dict, float, floa
     return ({"end_distance": end_distance, "critical_stress": sigma_c}, material.min_fragment_length, sigma)
 
 
-def _quench_settings(params: dict, material: Material) -> tuple[dict, float, float]:
-    """(Quench's speed, critical_stress and QUENCH_KEYS given, lambda(v) [m], sigma_c [Pa]) from
-    params (taken out of it): a speed is required, and lambda(v) must be below the rod length."""
+def _quench_settings(params: dict, material: Material, lam: float | None) -> tuple[dict, float, float]:
+    """(Quench's speed, critical_stress, QUENCH_KEYS given and min_fragment_length lam [m] if given,
+    lambda [m], sigma_c [Pa]) from params (taken out of it): a speed is required, lambda (lam, else
+    lambda(v)) must be below the rod length, and lam excludes lambda0 and v0 (which only make lambda(v))."""
     from dataclasses import fields
 
     if params.get("speed") is None:
@@ -234,10 +242,19 @@ def _quench_settings(params: dict, material: Material) -> tuple[dict, float, flo
     given = {k: float(params.pop(k)) for k in QUENCH_KEYS if k in params}
     value = {**{f.name: f.default for f in fields(Quench) if f.name in QUENCH_KEYS}, **given}
     require_nonnegative("lead_periods", value["lead_periods"])
-    lam = float(quench_fragment_length(speed, value["lambda0"], value["v0"]))
-    if lam >= material.length:
-        raise ParameterError(f"speed {speed:g} m/s gives a minimum fragment length lambda(v) = {lam:g} m, "
-                             f"not below the rod length {material.length:g} m: use a higher speed")
+    if lam is not None:
+        if {"lambda0", "v0"} & set(given):
+            raise ParameterError("give min_fragment_length (a fixed lambda) or lambda0 and v0 (lambda(v)), not both")
+        lam = require_positive("min_fragment_length", lam, "m")
+        if lam >= material.length:
+            raise ParameterError(f"min_fragment_length must be in (0, length = {material.length:g} m), "
+                                 f"got {lam:g} m")
+        given["min_fragment_length"] = lam
+    else:
+        lam = float(quench_fragment_length(speed, value["lambda0"], value["v0"]))
+        if lam >= material.length:
+            raise ParameterError(f"speed {speed:g} m/s gives a minimum fragment length lambda(v) = {lam:g} m, "
+                                 f"not below the rod length {material.length:g} m: use a higher speed")
     sigma_c = params.pop("sigma_c", None)
     sigma = critical_stress_value(sigma_c, material)
     return {"speed": speed, "critical_stress": sigma_c, **given}, lam, sigma
@@ -247,11 +264,11 @@ def _impact_settings(params: dict, material: Material, lam: float | None, twist:
                      cascade: dict) -> tuple[dict, float, float]:
     """(Impact's speed, drive, imperfection, critical_stress and lambda, lambda [m], sigma_c [Pa])
     from params (taken out of it): a speed is required; no twist, shape disorder or frozen fragments."""
-    from .impact import DEFAULT_IMPERFECTION, DEFAULT_MIN_FRAGMENT_LENGTH, IMPACT_DRIVES
+    from .impact import DEFAULT_IMPERFECTION, DEFAULT_MIN_FRAGMENT_LENGTH, IMPACT_DRIVES, Impact
 
     if params.get("speed") is None:
         raise ParameterError("protocol 'impact' needs a speed (e.g. speed = '30 m/s' in [grid] or [fixed])")
-    speed = require_positive("speed", params.pop("speed"), "m/s")
+    speed = Impact(material, params.pop("speed"))._speed()  # Impact's own range of speeds
     drive = params.pop("drive", "struck")
     if drive not in IMPACT_DRIVES:
         raise ParameterError(f"drive must be one of {', '.join(map(repr, IMPACT_DRIVES))}, got {drive!r}")
