@@ -378,3 +378,20 @@ def test_sigterm_to_a_real_run_leaves_no_partial_folder(tmp_path):
     _, stderr = proc.communicate(timeout=30)
     assert proc.returncode == 143 and stderr.splitlines()[-1] == "rodbreak: stopped by SIGTERM; nothing was saved"
     assert names(tmp_path) == []
+
+
+def test_ctrl_c_in_an_impact_sweep_says_how_many_points_are_saved(capfd, tmp_path, monkeypatch):
+    import rodbreak.sweep
+    from sweep_tasks import square
+
+    real = rodbreak.sweep.run_sweep
+
+    def two_then_ctrl_c(task, points, out, **kwargs):
+        real(square, [{"x": 1.0}, {"x": 2.0}], out, workers=1, progress=False)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(rodbreak.sweep, "run_sweep", two_then_ctrl_c)
+    out = tmp_path / "impact"
+    code, _, err = rodbreak_cli(capfd, "impact", "--speed", "10m/s,20m/s,40m/s", "--out", out, "--workers", "1")
+    assert (code, err) == (130, [f"rodbreak: interrupted; 2 of 2 points are saved in {out}: rerun the same "
+                                 "command to resume"])
