@@ -106,6 +106,8 @@ def parse_integer(value, name: str) -> int:
         text = value.strip() if isinstance(value, str) else None
         if text is not None and len(text) > MAX_NUMBER_CHARS:
             raise ParameterError(f"{bad}, got {shown(value)} (longer than {MAX_NUMBER_CHARS} characters)")
+        if text is not None and ("," in text or "_" in text):  # int('1_000') is 1000 to Python
+            raise ParameterError(f"{bad}, got {shown(value)} (digits only: no commas or underscores)")
         try:
             number = int(text) if text is not None else None
         except ValueError:

@@ -71,6 +71,9 @@ def read_bench_table(path, columns: Mapping[str, str], optional: Mapping[str, st
                              f"is not UTF-8)") from None
     except (ValueError, OverflowError) as err:
         raise ParameterError(f"path must be a readable CSV file, got {str(path)!r}: {err}") from None
+    if not raw.index.equals(pd.RangeIndex(len(raw))):  # pandas made each row's surplus leading values an index
+        raise ParameterError(f"rows of {str(path)!r} hold more values than its header has columns: a decimal "
+                             f"comma ('1,43')? write a decimal point ('1.43')")
     parsed: dict[str, tuple[str, str | None]] = {}
     for header in raw.columns:
         name, unit = parse_header(header)
@@ -90,7 +93,9 @@ def read_bench_table(path, columns: Mapping[str, str], optional: Mapping[str, st
         header, unit = parsed[name]
         values = pd.to_numeric(raw[header], errors="coerce").to_numpy(dtype=float)
         if values.size == 0 or not np.all(np.isfinite(values)):
-            raise ParameterError(f"column {header!r} must hold finite numbers in every row")
+            comma = raw[header].astype(str).str.contains(",").any()  # a quoted '1,43'
+            raise ParameterError(f"column {header!r} must hold finite numbers in every row"
+                                 + (": write a decimal point ('1.43'), not a comma" if comma else ""))
         table[name] = to_si(values, header, unit, target)
     frame = pd.DataFrame(table)
     frame.attrs["units"] = dict(wanted)

@@ -9,7 +9,8 @@ from typing import Optional
 
 import typer
 
-from ..units import UserError
+from ..material import ParameterError
+from ..units import UserError, parse_integer, shown
 from .output import as_list, emit
 from .progress import Feedback, feedback_for, note_compiling
 from .settings import (CONFIG_HELP, JSON_HELP, CONVERGE_SETTINGS, help_text, load_config, material_from,
@@ -88,14 +89,23 @@ def level_progress(feedback: Feedback, levels: list[int] | None):
     return report
 
 
-def parse_levels(levels: str | None) -> list[int] | None:
-    """The element counts of a comma list ('100,200,400'), or None (the default ladder)."""
+def parse_levels(levels: str | list | None) -> list[int] | None:
+    """The element counts of a comma list ('100,200,400') or a list (a TOML array), or None (the
+    default ladder): at least two increasing integers in [2, MAX_ELEMENTS]; UserError naming --levels."""
+    from ..resolution import MAX_ELEMENTS
+
     if levels is None:
         return None
+    items = levels if isinstance(levels, list) else [x for x in str(levels).split(",") if x.strip()]
     try:
-        return [int(x) for x in str(levels).split(",") if x.strip()]
-    except ValueError:
-        raise UserError(f"--levels must be a comma list of integers, got {levels!r}") from None
+        ladder = [parse_integer(x, "--levels") for x in items]
+    except ParameterError:
+        raise UserError(f"--levels must be a comma list of integers, e.g. 100,200,400, got {shown(levels)}") from None
+    increasing = all(a < b for a, b in zip(ladder, ladder[1:]))
+    if len(ladder) < 2 or not increasing or not 2 <= ladder[0] <= ladder[-1] <= MAX_ELEMENTS:
+        raise UserError(f"--levels must be at least two increasing element counts in [2, {MAX_ELEMENTS}], "
+                        f"got {shown(ladder)}")
+    return ladder
 
 
 def write_convergence(report, payload: dict, out: Path) -> list[str]:

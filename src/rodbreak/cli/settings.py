@@ -20,13 +20,15 @@ except ModuleNotFoundError:  # pragma: no cover
 class Setting:
     """One setting of a command: its kind of quantity (units.DIMENSIONS, 'int', 'str', 'bool'),
     default, help (meaning, unit, an example), its default as --help shows it (shown; else the
-    default itself) and its placeholder there (metavar; else the kind's, METAVARS)."""
+    default itself), its placeholder there (metavar; else the kind's, METAVARS), and whether it is a
+    list (listed: the flag takes a comma list, a config file a TOML array as well)."""
 
     kind: str
     default: object = None
     help: str = ""
     shown: str = ""
     metavar: str = ""
+    listed: bool = False
 
 
 #: the placeholder of each kind of setting in --help
@@ -124,7 +126,7 @@ CONVERGE_SETTINGS = {
     "twist": Setting("angle", 0.0, "total twist Tw, e.g. 300deg", "0 deg"),
     "end-distance": RUN_SETTINGS["end-distance"],
     "levels": Setting("str", None, "comma list of increasing element counts, e.g. 100,200,400,800",
-                      "auto/4, auto/2, auto, 2 auto", "LIST"),
+                      "auto/4, auto/2, auto, 2 auto", "LIST", listed=True),
     "fracture-model": CASCADE_SETTINGS["fracture-model"],
     "crack-speed": CASCADE_SETTINGS["crack-speed"],
     "incubation-time": CASCADE_SETTINGS["incubation-time"],
@@ -210,7 +212,10 @@ def resolve(spec: dict[str, Setting], given: dict, config: dict) -> dict:
 
 
 def convert(name: str, setting: Setting, value) -> object:
-    """One setting's value as the Python object the API wants (SI float, int, str, bool)."""
+    """One setting's value as the Python object the API wants (SI float, int, str, bool); a TOML
+    array for a listed setting as the list of its values (the command reads a string's comma list)."""
+    if setting.listed and isinstance(value, list):
+        return [parse_setting(item, setting.kind, f"--{name}") for item in value]
     return parse_setting(value, setting.kind, f"--{name}")
 
 
