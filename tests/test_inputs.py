@@ -10,6 +10,7 @@ import faulthandler
 import json
 import math
 import os
+import re
 import string
 import time
 
@@ -312,10 +313,13 @@ def test_integers_are_exact():
 
 UNITS = ["", "m", "cm", "mm", "um", "km", "in", "ft", "deg", "rad", "turn", "percent", "mm/m", "pi", "s",
          "kg", "Pa", "MPa", "1/s", "m^2", "m**-1", "m/s", "dimensionless", "Hz", "g/cm^3"]
+#: decimal commas ('19,500'), which pint drops: each must be refused, never read as 19500
+decimal_commas = st.floats(0.0, 30.0).map(lambda x: f"{x:.3f}".replace(".", ","))
 numbers_text = st.one_of(
     st.integers(-10 ** 30, 10 ** 30).map(str),
     st.floats(allow_nan=True, allow_infinity=True).map(repr),
     st.floats(0.0, 0.3).map(lambda x: f"{x:.4g}"),
+    decimal_commas,
 )
 quantities = st.builds(lambda n, sep, unit: f"{n}{sep}{unit}", numbers_text, st.sampled_from(["", " "]),
                        st.sampled_from(UNITS))
@@ -326,7 +330,7 @@ lengths = st.builds(lambda x, unit: f"{x:.4g} {unit}", st.floats(0.0, 30.0), st.
 flag_values = st.one_of(
     lengths, quantities, powers,
     st.text(max_size=30),
-    st.text(alphabet=string.digits + ".eE+-*/^() %" + "mcdegrad", max_size=30),
+    st.text(alphabet=string.digits + ".,eE+-*/^() %" + "mcdegrad", max_size=30),
 )
 
 
@@ -340,6 +344,20 @@ def _shape_is_valid(payload):
 def test_property_any_end_distance_flag(capfd, watchdog, value):
     result = rodbreak(capfd, "shape", "--json", "--elements", "50", f"--end-distance={value}")
     assert_ok_or_one_error_line(result, _shape_is_valid)
+    if "," in value:  # pint would drop the comma: refused, whatever else the text holds
+        assert_one_error_line(result, "--end-distance: ", "has a comma, which pint drops")
+
+
+@settings(max_examples=EXAMPLES, deadline=None)
+@given(number=st.floats(0.0, 1e6), digits=st.integers(1, 4), unit=st.sampled_from(["", " cm", "MPa", " mm/s", " deg"]))
+def test_property_decimal_comma_refused_and_decimal_point_read(number, digits, unit):
+    kind = {"": "dimensionless", " cm": "length", "MPa": "stress", " mm/s": "speed", " deg": "angle"}[unit]
+    point = f"{number:.{digits}f}{unit}"
+    comma = point.replace(".", ",")
+    with pytest.raises(ParameterError, match=f"^--x: {re.escape(repr(comma))} has a comma, which pint drops"):
+        parse_quantity(comma, kind, "--x")
+    scale = {"": 1.0, " cm": 1e-2, "MPa": 1e6, " mm/s": 1e-3, " deg": math.pi / 180}[unit]
+    assert parse_quantity(point, kind, "--x") == pytest.approx(float(point[:len(point) - len(unit)]) * scale)
 
 
 def toml_value(value) -> str:
@@ -359,7 +377,7 @@ CONFIG_KEYS = ["twist", "end-distance", "end_distance", "seed", "free-fragments"
                "strength-disorder", "criterion", "min-fragment-length", "elements", "bogus"]
 scalars = st.one_of(st.booleans(), st.sampled_from([10 ** 400, -10 ** 30, 2 ** 64]), st.integers(-10, 10 ** 6),
                     st.floats(), quantities, powers, st.text(max_size=20),
-                    st.sampled_from(["18 cm", "0.2", "30 deg", "2 percent", "paper", "auto"]))
+                    st.sampled_from(["18 cm", "0.2", "30 deg", "2 percent", "paper", "auto", "18,5 cm", "0,05"]))
 config_values = st.recursive(scalars, lambda inner: st.one_of(
     st.lists(inner, max_size=3), st.dictionaries(st.sampled_from(["a", "b"]), inner, max_size=2)), max_leaves=4)
 #: values each setting may take when right (documents mix them with wrong ones)
