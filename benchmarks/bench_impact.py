@@ -29,7 +29,7 @@ def main() -> None:
     from rodbreak.impact import Impact, impact_summary
 
     mat = rb.spaghetti()
-    Impact(mat, args.speed, duration=1e-6, n_elements=50).run()  # compile / load the cache
+    Impact(mat, args.speed, duration=1e-5, n_elements=50).run()  # compile / load the cache (a crack opens in 3 us)
     t0 = time.perf_counter()
     result = Impact(mat, args.speed, seed=1, min_fragment_length=args.min_fragment_length).run()
     wall = time.perf_counter() - t0

@@ -138,9 +138,9 @@ def converge_cascade(material, twist: float = 0.0, *, end_distance: float | None
     [Pa]) at a ladder of meshes (default: the auto mesh / 4, / 2, x 1, x 2), dt chosen at each."""
     import warnings
 
-    from .cascade import min_fragment_length_of, predict, replay
+    from .cascade import check_run_size, min_fragment_length_of, predict, replay
     from .fracture import fracture_model as make_model
-    from .resolution import ResolutionWarning, auto_elements
+    from .resolution import ResolutionWarning, auto_elements, resolve
 
     if end_distance is not None and critical_stress is not None:
         raise ParameterError("give end_distance (replay) or critical_stress (predict), not both")
@@ -149,6 +149,9 @@ def converge_cascade(material, twist: float = 0.0, *, end_distance: float | None
     if levels is None:
         base = auto_elements(material, lam, model)
         levels = sorted({max(10, 2 * round(base / 8)), max(10, 2 * round(base / 4)), base, 2 * base})
+
+    for n in levels:  # every level planned before the first runs (resources.check_plan)
+        check_run_size(resolve(material, lam, n, None, model, warn=False), options, material, model, lam)
 
     def experiment(n: int):
         with warnings.catch_warnings():

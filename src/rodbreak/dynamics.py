@@ -15,6 +15,7 @@ from . import kernels
 from .boundary import Assembled, assemble
 from .history import ENERGY_NAMES, History  # noqa: F401
 from .material import ParameterError, require_positive
+from .resources import HISTORY_LIMIT_BYTES, RunPlan, check_memory, check_plan, dynamics_plan  # noqa: F401
 from .rod import Rod
 
 class SimulationError(RuntimeError):
@@ -24,9 +25,6 @@ class SimulationError(RuntimeError):
 #: vertex-steps of one call of the compiled loop (about 0.15 s of work): between calls Python
 #: sees Ctrl-C, so a run stops within a fraction of a second
 CHUNK_VERTEX_STEPS = 2_000_000
-#: largest history a run may hold [bytes]: samples x vertices x (positions, twist, curvature,
-#: twist density, stress; about 7 floats) x 3 (the merged and derived copies)
-HISTORY_LIMIT_BYTES = 2 * 2 ** 30
 
 
 def chunk_steps(n_vertices: int) -> int:
@@ -35,13 +33,9 @@ def chunk_steps(n_vertices: int) -> int:
 
 
 def check_history_memory(n_vertices: int, n_samples: int) -> None:
-    """ParameterError, before any work, if the sampled history would exceed HISTORY_LIMIT_BYTES."""
-    need = float(n_samples) * n_vertices * 7 * 8 * 3
-    if need > HISTORY_LIMIT_BYTES:
-        raise ParameterError(
-            f"the history would take {need / 2 ** 30:.3g} GiB ({n_samples:.3g} samples of {n_vertices} "
-            f"vertices), more than the {HISTORY_LIMIT_BYTES / 2 ** 30:g} GiB limit: use a longer "
-            "sample_interval (--sample-interval) or a shorter duration (--duration)")
+    """ParameterError, before any work, if a cascade's history of n_samples samples of
+    n_vertices would pass resources.HISTORY_LIMIT_BYTES while it runs (resources.check_memory)."""
+    check_memory(RunPlan("the run", int(n_vertices), 0, 1.0, 1.0, 1, int(n_samples)))
 
 
 def blow_up_message(what: str, status: int, step: int, time: float, dt: float, rod: Rod) -> str:
@@ -108,8 +102,7 @@ def run_length(rod: Rod, dt: float, duration: float | None, n_steps: int | None,
         sample_every = max(1, int(round(require_positive("sample_interval", sample_interval, "s") / dt)))
     if int(check_every) != check_every or check_every < 1:
         raise ParameterError(f"check_every must be an integer >= 1, got {check_every!r}")
-    n_samples = n_steps // sample_every + 1
-    check_history_memory(rod.n_vertices, n_samples)
+    n_samples = check_plan(dynamics_plan(rod.n_vertices, dt, n_steps, sample_every)).n_samples
     return dt, n_steps, sample_every, n_samples
 
 

@@ -250,7 +250,7 @@ class FractureModel:
         if self.name == "paper":
             return math.inf
         if self.crack_speed is not None:
-            return self.crack_speed
+            return check_crack_speed(self.crack_speed, material)
         return CRACK_SPEED_FRACTION * material.rayleigh_wave_speed
 
     def opening_time(self, material: Material) -> float:
@@ -269,6 +269,19 @@ class FractureModel:
                 "crack_speed_m_s": None if self.name == "paper" else self.speed(material),
                 "opening_time_s": self.opening_time(material),
                 "incubation_time_s": self.averaging_time()}
+
+
+def check_crack_speed(speed: float, material: Material) -> float:
+    """A crack speed [m/s] in (0, the material's Rayleigh wave speed]: no crack outruns it
+    (Freund, Dynamic Fracture Mechanics, 1990); ParameterError naming the range otherwise.
+    (How slow it may be depends on the run: resources.check_times.)"""
+    from .resources import option_label
+
+    top = material.rayleigh_wave_speed
+    if not 0.0 < speed <= top:
+        raise ParameterError(f"{option_label('crack_speed')} must be in (0, {top:.4g}] m/s (the Rayleigh wave "
+                             f"speed of the material: no crack runs faster), got {speed:.4g} m/s")
+    return float(speed)
 
 
 def fracture_model(spec: "str | FractureModel | None" = None, **options) -> FractureModel:

@@ -17,6 +17,7 @@ of V over a sweep.
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -28,7 +29,8 @@ from .boundary import Pinned
 from .cascade import CascadeResult, check_seed, run_cascade, shape_imperfection
 from .fracture import critical_stress_value, fracture_model
 from .material import Material, ParameterError, require_nonnegative, require_positive
-from .resolution import EDGES_PER_WAVELENGTH, MAX_ELEMENTS, auto_time_step, resolve
+from .resolution import EDGES_PER_WAVELENGTH, MAX_ELEMENTS, ResolutionWarning, auto_time_step, resolve
+from .resources import RunPlan, cascade_plan, check_plan
 from .rod import Rod
 from .theory import buckling_growth_rate, buckling_wavelength, impact_load, impact_stress
 
@@ -80,6 +82,7 @@ class Impact:
         amplitude = require_nonnegative("imperfection", self.imperfection, "m")
         sigma_c = critical_stress_value(self.critical_stress, mat)
         model = fracture_model(self.fracture_model)
+        check_plan(self.plan())
         n, dt = impact_resolution(mat, speed, lam, self.n_elements, self.dt, model)
         load = float(impact_load(mat, speed))
         rod = straight_imperfect_rod(mat, n, amplitude, float(buckling_wavelength(mat, load)),
@@ -99,6 +102,20 @@ class Impact:
                              measure_C=False, **options)
         return replace(result, settings=replace(result.settings, mode="impact", protocol="impact",
                                                 speed=speed, twist=0.0))
+
+    def plan(self) -> RunPlan:
+        """What the impact will take (resources.RunPlan; no companion run), from the settings alone."""
+        mat, speed = self.material, self._speed()
+        lam = require_positive("min_fragment_length", self.min_fragment_length, "m")
+        model = fracture_model(self.fracture_model)
+        with warnings.catch_warnings():  # run() warns of a coarse mesh
+            warnings.simplefilter("ignore", ResolutionWarning)
+            n, dt = impact_resolution(mat, speed, lam, self.n_elements, self.dt, model)
+        duration = (default_duration(mat, speed) if self.duration is None
+                    else require_positive("duration", self.duration, "s"))
+        interval = duration / 200 if self.sample_interval is None else self.sample_interval
+        return cascade_plan(mat, n + 1, dt, duration, interval, model, lam, False, "the impact",
+                            (("raise", "speed"),) if self.duration is None else ())
 
     def _speed(self) -> float:
         """V [m/s], checked against MAX_SPEED_FRACTION of the axial wave speed."""

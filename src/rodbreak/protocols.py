@@ -20,6 +20,7 @@ from .fracture import FractureModel, critical_stress_value, fracture_model
 from .release import Release, ReleaseResult
 from .material import Material, ParameterError, preset, require_nonnegative, require_positive
 from .resolution import parse_elements, resolve
+from .resources import RunPlan, cascade_plan, check_plan, options_plan
 from .theory import (REFERENCE_FRAGMENT_LENGTH, REFERENCE_SPEED, kinetic_to_bending_ratio,
                      quench_fragment_length)
 from .statics import LoadingLadders, end_distance_derivative, equilibrium, fracture_end_distance
@@ -56,6 +57,7 @@ class Quench:
 
     def run(self) -> CascadeResult:
         """Quasi-static loading to the switch point, then dynamics with moving ends and the cascade."""
+        check_plan(self.plan())
         mat = self.material
         speed = require_positive("speed", self.speed, "m/s")
         lead = require_nonnegative("lead_periods", self.lead_periods)
@@ -97,6 +99,23 @@ class Quench:
             quasi_static_end_distance=d_fracture, switch_end_distance=d_switch,
             kinetic_to_elastic=float(kinetic_to_bending_ratio(mat, speed, eq.kappa_max)),
             **shape, converged_n_elements=res.auto_n_elements))
+
+    def plan(self) -> RunPlan:
+        """What the quench will take (resources.RunPlan), from the settings alone: the dynamics
+        from the switch point last at most 1.5 lead times (lead_periods fundamental periods, or
+        the time the ends take to close the rod's length) and the cascade's duration."""
+        mat = self.material
+        speed = require_positive("speed", self.speed, "m/s")
+        lam = (float(quench_fragment_length(speed, self.lambda0, self.v0))
+               if self.min_fragment_length is None else self.min_fragment_length)
+        options = self.cascade
+        res = resolve(mat, lam, self.n_elements, options.get("dt"), self.fracture_model, warn=False)
+        period = 2.0 * math.pi / mat.bending_mode_frequency(1)
+        lead = min(require_nonnegative("lead_periods", self.lead_periods) * period, mat.length / speed)
+        duration = 1.5 * lead + require_positive("duration", options.get("duration", 2e-3), "s")
+        return cascade_plan(mat, res.n_elements + 1, res.dt, duration, options.get("sample_interval", 1e-5),
+                            fracture_model(self.fracture_model), lam, options.get("measure_C", True),
+                            "the quench", (("lower", "speed"),))
 
 
 # --- sweeps -------------------------------------------------------------------------------
@@ -151,13 +170,27 @@ class PointSpec:
         return predict(self.material, critical_stress=critical_stress, **settings, **options,
                        ladders=ladders)
 
+    def plan(self) -> RunPlan:
+        """What the point's run will take (resources.RunPlan), from its settings alone, as run() runs it."""
+        settings = dict(self.settings)
+        if self.protocol == "quench":
+            return Quench(self.material, **settings).plan()
+        options = settings.pop("cascade")
+        if self.protocol == "impact":
+            from .impact import Impact
+
+            timing = {k: options[k] for k in ("seed", "duration", "dt") if k in options}
+            return Impact(self.material, **{k: v for k, v in settings.items() if k != "twist"}, **timing).plan()
+        model, lam = settings["fracture_model"], self.material.min_fragment_length
+        res = resolve(self.material, lam, settings["n_elements"], options.get("dt"), model, warn=False)
+        return options_plan(self.material, res, options, model, lam)
+
 
 def point_spec(params: dict) -> PointSpec:
     """Flat settings (SI; the keys of POINT_KINDS, labels 'index' and 'sample' ignored) as a
     checked PointSpec, without statics or dynamics (well under a millisecond): ParameterError
     naming the first bad, missing or unknown setting (TypeError or ValueError for a value of the
     wrong type). What only the run can tell (e.g. a rod that buckles away) still fails there."""
-    from .cascade import check_run_size
     from .fracture import criterion_code
     from .statics import check_twist, check_twist_below_yield
 
@@ -184,11 +217,12 @@ def point_spec(params: dict) -> PointSpec:
         settings, lam, sigma = _impact_settings(params, material, own_lam, twist, cascade)
     if sigma is not None:
         check_twist_below_yield(material, twist, sigma, criterion)
-    check_run_size(resolve(material, lam, n_elements, cascade.get("dt"), model, warn=False), cascade)
     if params:
         raise ParameterError(f"unknown settings {sorted(params)}; valid: {', '.join(POINT_KINDS)}")
-    return PointSpec(protocol, material, {**settings, "twist": twist, "n_elements": n_elements,
+    spec = PointSpec(protocol, material, {**settings, "twist": twist, "n_elements": n_elements,
                                      "criterion": criterion, "fracture_model": model, "cascade": cascade})
+    check_plan(spec.plan())  # what the run would take, before it starts (resources)
+    return spec
 
 
 def _cascade_options(params: dict) -> dict:

@@ -234,7 +234,7 @@ class Release:
             free_length = min(cut, length - cut)
         _, duration, interval = self._timing(n, free_length, model)
         plan = cascade_plan(mat, n + 1, res.dt, duration, interval, model, 0.0, False, "the release")
-        return replace(plan, stress_history=False, window_slots=1, incubation_time=0.0)
+        return replace(plan, n_cracks=1, stress_history=False, window_slots=1, incubation_time=0.0)
 
     def _min_fragment_length(self) -> float:
         """lambda [m]: given, the material's, or DEFAULT_MIN_FRAGMENT_LENGTH."""

@@ -9,7 +9,6 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..dynamics import check_history_memory
 from ..fracture import FractureModel, critical_stress_value, fracture_candidates
 from ..material import ParameterError, require_nonnegative, require_positive
 from ..resolution import resolve
@@ -72,13 +71,14 @@ def imperfect_equilibrium(eq, amplitude: float, seed: int | None):
     return moved, {"shape_disorder": amplitude, "shape_relaxation": distance}
 
 
-def check_run_size(res, options: dict) -> None:
-    """Refuse, before any statics, a cascade whose history would not fit (see check_history_memory)."""
-    duration = require_positive("duration", options.get("duration", 2e-3), "s")
-    interval = options.get("sample_interval", 1e-5)
-    every = 1 if interval is None else max(1, int(round(require_positive("sample_interval", interval, "s") / res.dt)))
-    check_history_memory(res.n_elements + 1, int(round(duration / res.dt)) // every + 1)
+def check_run_size(res, options: dict, material, fracture_model=None, min_fragment_length: float = 0.0):
+    """The plan of a cascade at resolution res with run_cascade's options (resources.options_plan),
+    checked before any statics (resources.check_plan: the fracture model's times against the
+    duration, memory, steps and wall time), and the seed."""
+    from ..resources import check_plan, options_plan
+
     check_seed(options.get("seed"))
+    return check_plan(options_plan(material, res, options, fracture_model, min_fragment_length))
 
 
 def min_fragment_length_of(material, min_fragment_length: float | None) -> float:
@@ -105,7 +105,7 @@ def replay(material, end_distance: float, twist: float = 0.0, *,
 
     lam = min_fragment_length_of(material, min_fragment_length)
     res = resolve(material, lam, n_elements, dt, fracture_model)
-    check_run_size(res, options)
+    check_run_size(res, options, material, fracture_model, lam)
     check_strength_options(options.get("strength_disorder", 0.0), options.get("weibull_modulus"))
     if material.critical_stress is not None:  # a twist past torsional yield breaks the rod unbent
         check_twist_below_yield(material, twist, material.critical_stress, criterion)
@@ -134,7 +134,7 @@ def predict(material, twist: float = 0.0, *, critical_stress: float | None = Non
 
     lam = min_fragment_length_of(material, min_fragment_length)
     res = resolve(material, lam, n_elements, dt, fracture_model)
-    check_run_size(res, options)
+    check_run_size(res, options, material, fracture_model, lam)
     disorder, modulus = check_strength_options(options.get("strength_disorder", 0.0),
                                                options.get("weibull_modulus"))
     if not uniform_strength(disorder, modulus):

@@ -12,7 +12,7 @@ import numpy as np
 
 from .. import kernels, theory
 from ..boundary import Assembled, assemble
-from ..dynamics import (SimulationError, blow_up_message, check_history_memory, check_time_step,
+from ..dynamics import (SimulationError, blow_up_message, check_time_step,
                         chunk_steps, impose_boundary_velocities)
 from ..fracture import (FractureModel, criterion_code, criterion_name, fracture_candidates,
                         stress_profile)
@@ -20,6 +20,7 @@ from ..fracture import fracture_model as make_fracture_model
 from ..history import History, concatenate
 from ..material import ParameterError, require_nonnegative, require_positive
 from ..resolution import auto_time_step
+from ..resources import COMPANION_HISTORY_BYTES, cascade_plan, check_plan, companion_every
 from ..rod import Rod
 from ..strength import check_modulus, check_strength_disorder, joint_segment_lengths, weibull_strengths
 
@@ -27,8 +28,7 @@ from .result import CascadeResult, CascadeSettings, FractureEvent
 
 
 #: memory the companion run behind C may use for its history [bytes]
-C_HISTORY_BYTES = 256 * 2 ** 20
-
+C_HISTORY_BYTES = COMPANION_HISTORY_BYTES
 
 #: a joint on the point of fracture at t = 0 gets a strength this fraction below its stress, so
 #: that rounding in the compiled loop's stress cannot keep it from breaking in the first step
@@ -398,7 +398,7 @@ def run_cascade(rod: Rod, boundary, sigma_c, min_fragment_length: float, *,
     n_steps = int(round(duration / dt))
     sample_every = 1 if sample_interval is None else max(
         1, int(round(require_positive("sample_interval", sample_interval, "s") / dt)))
-    check_history_memory(rod.n_vertices, n_steps // sample_every + 1)
+    check_plan(cascade_plan(rod.material, rod.n_vertices, dt, duration, sample_interval, model, lam, measure_C))
     rng = np.random.default_rng(check_seed(seed))
     mat = rod.material
 
@@ -486,8 +486,7 @@ def binary_fracture_ratio(run: _CascadeRun) -> tuple[float, float]:
     # every step, unless the curvature history (M floats a sample; only it is recorded) would
     # pass C_HISTORY_BYTES; then every k-th step, k at most a tenth of the averaging window
     window = run.ring.shape[1]
-    every = int(np.ceil(n_steps * state.n_vertices * 8 / C_HISTORY_BYTES))
-    probe.sample_every = max(1, min(every, window // 10)) if window > 1 else 1
+    probe.sample_every = companion_every(n_steps, state.n_vertices, window)
     probe.full_history = False
     probe.run(run.step + n_steps, False, False)
     curvature = probe.curvature_history()
