@@ -125,6 +125,9 @@ def test_texts_pint_would_misread_are_refused(text, kind, fragment):
     ("1E5 Pa", "stress", 1e5),
     ("-3 mm", "length", -3e-3),
     ("2 percent", "dimensionless", 0.02),
+    ("2%", "dimensionless", 0.02),
+    ("2‰", "dimensionless", 0.002),
+    ("2×3 MPa", "stress", 6e6),
 ])
 def test_right_texts_give_their_si_values(text, kind, expected):
     assert parse_quantity(text, kind, "--option") == pytest.approx(expected, rel=1e-12)

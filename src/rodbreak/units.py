@@ -226,18 +226,18 @@ def _expression_tree(text: str, ureg):
 
 
 #: the pieces of a quantity text as pint reads them: numbers (ASCII digits; underscores caught to
-#: refuse them), unit names (letters, '%', the degree sign, superscript powers), operators, and
-#: anything else (a character pint would ignore or misread)
+#: refuse them), unit names (letters, '%', '‰', the degree sign, superscript powers), operators
+#: (pint's, with '·' and '×' for '*'), and anything else (a character pint would ignore or misread)
 _LEXEME = re.compile(r"""
     (?P<space>\s+)
   | (?P<number>(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9][0-9_]*)(?:[eE][+-]?[0-9][0-9_]*)?)
-  | (?P<name>[^\W\d]\w*|%|°|⁻?[⁰¹²³⁴-⁹]+)
-  | (?P<operator>\*\*|//|\+/-|[*/^()+\-·])
+  | (?P<name>[^\W\d]\w*|%|‰|°|⁻?[⁰¹²³⁴-⁹]+)
+  | (?P<operator>\*\*|//|\+/-|[*/^()+\-·×])
   | (?P<other>.)
 """, re.VERBOSE | re.DOTALL)
 #: operators after which a number starts a new factor or term (after anything else pint would
 #: multiply the number silently: '19 MPa 3' is 57 MPa, '1 000 m' is 0 m)
-_BEFORE_NUMBER = frozenset(("*", "/", "**", "^", "(", "+", "-", "·"))
+_BEFORE_NUMBER = frozenset(("*", "/", "**", "^", "(", "+", "-", "·", "×"))
 
 
 def _lexemes(text: str) -> list[tuple[str, str, bool]]:
