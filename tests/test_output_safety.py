@@ -395,3 +395,46 @@ def test_ctrl_c_in_an_impact_sweep_says_how_many_points_are_saved(capfd, tmp_pat
     code, _, err = rodbreak_cli(capfd, "impact", "--speed", "10m/s,20m/s,40m/s", "--out", out, "--workers", "1")
     assert (code, err) == (130, [f"rodbreak: interrupted; 2 of 2 points are saved in {out}: rerun the same "
                                  "command to resume"])
+
+
+def mp4_box(kind: bytes, body: bytes, claimed: int | None = None) -> bytes:
+    """One MP4 box: its size (claimed, if given, instead of the real one), type and body."""
+    return (claimed or 8 + len(body)).to_bytes(4, "big") + kind + body
+
+
+def test_a_movie_ffmpeg_left_unfinished_is_not_kept(tmp_path):
+    whole = mp4_box(b"ftyp", b"isom") + mp4_box(b"mdat", b"\0" * 64) + mp4_box(b"moov", b"\0" * 16)
+    cut = mp4_box(b"ftyp", b"isom") + mp4_box(b"mdat", b"\0" * 64, claimed=4096)  # the trailer never came
+    for name, data in (("whole.mp4", whole), ("cut.mp4", cut), ("no_index.mp4", whole[:-24])):
+        (tmp_path / name).write_bytes(data)
+    assert [io.files.mp4_complete(tmp_path / n) for n in ("whole.mp4", "cut.mp4", "no_index.mp4")] == \
+        [True, False, False]
+    experiment.write_output_file(lambda path: path.write_bytes(whole), tmp_path / "a.mp4", tmp_path / "run" / "a.mp4")
+    with pytest.raises(OSError) as caught:
+        experiment.write_output_file(lambda path: path.write_bytes(cut), tmp_path / "b.mp4", tmp_path / "run" / "b.mp4")
+    assert caught.value.filename == str(tmp_path / "run" / "b.mp4") and caught.value.errno in (errno.EIO, errno.ENOSPC)
+
+
+class HalfClosedWriter:
+    """A writer that failed on a full disk and tries to close again when freed (as imageio's GIF writer)."""
+
+    def __del__(self):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+
+def test_a_full_disk_in_a_writer_is_one_error_without_the_writers_complaints(tmp_path, monkeypatch):
+    import gc
+
+    complaints = []
+    monkeypatch.setattr(sys, "unraisablehook", complaints.append)
+
+    def gif(path):
+        writer = HalfClosedWriter()  # noqa: F841  (held by this frame, so by the traceback)
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    with pytest.raises(OSError) as caught:
+        experiment.write_output_file(gif, tmp_path / "c.gif", tmp_path / "run" / "cascade.gif")
+    assert caught.value.filename == str(tmp_path / "run" / "cascade.gif")
+    del caught
+    gc.collect()
+    assert complaints == [] and sys.unraisablehook == complaints.append  # silenced, and the hook restored

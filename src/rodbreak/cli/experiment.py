@@ -218,19 +218,26 @@ def write_run_outputs(result, settings: dict, folder: Path, movie: bool, *, forc
 
 
 def write_output_file(write: Callable[[Path], object], path: Path, shown: Path) -> None:
-    """write(path); a full disk (in any library's words: io.files.no_space_left) as an OSError
-    ENOSPC naming shown (where the file was to go)."""
+    """write(path), then for an .mp4 a check that ffmpeg finished it (io.files.mp4_complete); a full
+    disk (in any library's words: io.files.no_space_left) is an OSError ENOSPC naming shown
+    (where the file was to go), without the half-closed writers' own complaints."""
     import errno
     import os
+    import shutil
 
-    from ..io.files import no_space_left
+    from ..io.files import mp4_complete, no_space_left, release_quietly
 
     try:
         write(path)
     except Exception as exc:
-        if no_space_left(exc):
-            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(shown)) from exc
-        raise
+        if not no_space_left(exc):
+            raise
+        release_quietly(exc)
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(shown)) from exc
+    if path.suffix == ".mp4" and not mp4_complete(path):
+        if shutil.disk_usage(path.parent).free < 2 ** 20:
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(shown))
+        raise OSError(errno.EIO, "ffmpeg did not finish the movie", str(shown))
 
 
 def shape(

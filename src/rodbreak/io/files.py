@@ -112,6 +112,50 @@ def no_space_left(exc: BaseException) -> bool:
     return False
 
 
+def release_quietly(exc: BaseException) -> None:
+    """Free what the frames of exc's traceback (and its chain's) hold, now and silently: a writer
+    that failed half-way (a full disk) tries to close again when freed, and only adds pages of
+    "Exception ignored" tracebacks to the error already raised."""
+    import sys
+    import traceback
+
+    hook, sys.unraisablehook = sys.unraisablehook, lambda unraisable: None
+    try:
+        seen = set()
+        while exc is not None and id(exc) not in seen:
+            seen.add(id(exc))
+            traceback.clear_frames(exc.__traceback__)
+            exc = exc.__cause__ or exc.__context__
+        import gc
+
+        gc.collect()
+    finally:
+        sys.unraisablehook = hook
+
+
+def mp4_complete(path) -> bool:
+    """Whether the MP4 file's top-level boxes chain exactly to its end and include 'moov', the
+    index ffmpeg writes last (a movie cut short, e.g. by a full disk, lacks it; ffmpeg's own
+    failure is not reported to the caller)."""
+    size, offset, kinds = os.path.getsize(path), 0, set()
+    with open(path, "rb") as handle:
+        while offset < size:
+            handle.seek(offset)
+            header = handle.read(16)
+            if len(header) < 8:
+                return False
+            box, kind = int.from_bytes(header[:4], "big"), header[4:8]
+            if box == 1:  # a 64-bit size follows the type
+                box = int.from_bytes(header[8:16], "big") if len(header) == 16 else 0
+            elif box == 0:  # the box runs to the end of the file
+                box = size - offset
+            if box < 8:
+                return False
+            kinds.add(kind)
+            offset += box
+    return offset == size and b"moov" in kinds
+
+
 def json_ready(value):
     """A copy of nested dicts/lists/tuples with numpy scalars and arrays as Python values and
     non-finite floats as None, so that strict JSON (allow_nan=False) can hold it."""
