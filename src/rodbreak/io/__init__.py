@@ -7,8 +7,9 @@ attributes and in the VTK array names.
 
 The views of a history that files, figures and movies share are in history.py.
 
-Modules: files (atomic writing, strict JSON), hdf5 (trajectories), tables (CSV / Parquet),
-vtk (PolyData time series for ParaView).
+Modules: files (atomic writing, strict JSON), folders (output folders that never lose a file
+rodbreak did not write), hdf5 (trajectories), tables (CSV / Parquet), vtk (PolyData time series
+for ParaView).
 """
 
 from .files import atomic_path, atomic_write, dump_json, json_ready
