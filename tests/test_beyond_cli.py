@@ -60,7 +60,7 @@ def test_impact_one_speed_json(rodbreak):
 
 
 @pytest.mark.parametrize("args, message", [
-    (("release", "--curvature", "10 1/m", "--end-distance", "18cm"), "give exactly one of end_distance"),
+    (("release", "--curvature", "10 1/m", "--end-distance", "18cm"), "give exactly one of --end-distance"),
     (("release", "--curvature", "10 1/m", "--mode", "sideways"), "mode must be one of"),
     (("impact", "--speed", "1km/s"), "speed must be in"),
     (("impact", "--speed", "10m/s,20m/s,40m/s"), "--out must be given"),

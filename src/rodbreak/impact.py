@@ -29,7 +29,8 @@ from .boundary import Pinned
 from .cascade import CascadeResult, check_seed, run_cascade, shape_imperfection
 from .fracture import critical_stress_value, fracture_model
 from .material import Material, ParameterError, require_nonnegative, require_positive
-from .resolution import EDGES_PER_WAVELENGTH, MAX_ELEMENTS, ResolutionWarning, auto_time_step, resolve
+from .resolution import (EDGES_PER_WAVELENGTH, MAX_ELEMENTS, ResolutionWarning, auto_time_step,
+                         parse_elements, resolve)
 from .resources import RunPlan, cascade_plan, check_plan
 from .rod import Rod
 from .theory import buckling_growth_rate, buckling_wavelength, impact_load, impact_stress
@@ -119,24 +120,38 @@ class Impact:
 
     def _speed(self) -> float:
         """V [m/s], checked against MAX_SPEED_FRACTION of the axial wave speed."""
-        speed = require_positive("speed", self.speed, "m/s")
-        top = MAX_SPEED_FRACTION * self.material.axial_wave_speed
-        if speed > top:
-            raise ParameterError(f"speed must be in (0, {top:.4g}] m/s ({MAX_SPEED_FRACTION:g} of the "
-                                 f"axial wave speed, strain {MAX_SPEED_FRACTION:g}), got {speed:g} m/s")
-        return speed
+        return impact_speed(self.material, self.speed)
+
+
+def impact_speed(material: Material, speed: float) -> float:
+    """V [m/s] of an impact, ParameterError unless in (0, MAX_SPEED_FRACTION of the axial wave speed]."""
+    speed = require_positive("speed", speed, "m/s")
+    top = MAX_SPEED_FRACTION * material.axial_wave_speed
+    if speed > top:
+        raise ParameterError(f"speed must be in (0, {top:.4g}] m/s ({MAX_SPEED_FRACTION:g} of the "
+                             f"axial wave speed, strain {MAX_SPEED_FRACTION:g}), got {speed:g} m/s")
+    return speed
 
 
 def impact_resolution(material: Material, speed: float, min_fragment_length: float,
                       n_elements, dt: float | None, model) -> tuple[int, float]:
     """(N, dt [s]) of an impact run: the cascade's converged mesh for lambda (resolution.resolve)
-    refined, where 'auto', to EDGES_PER_WAVELENGTH edges per buckling wavelength at speed [m/s]."""
+    refined, where 'auto', to EDGES_PER_WAVELENGTH edges per buckling wavelength at speed [m/s].
+    A chosen N below that mesh warns as `run` does (ResolutionWarning): below the wavelength's
+    edges with either model, below the cascade's converged mesh too with the dynamic model."""
     res = resolve(material, min_fragment_length, n_elements, dt, model, warn=False)
-    if n_elements != "auto":
-        return res.n_elements, res.dt
     wavelength = float(buckling_wavelength(material, impact_load(material, speed)))
     need = int(math.ceil(material.length * EDGES_PER_WAVELENGTH / wavelength))
-    n = min(max(res.n_elements, need + need % 2), MAX_ELEMENTS)
+    need += need % 2
+    if parse_elements(n_elements) != "auto":
+        converged = min(need if model.name == "paper" else max(res.auto_n_elements, need), MAX_ELEMENTS)
+        if res.n_elements < converged:
+            warnings.warn(f"n_elements={res.n_elements} under-resolves the impact: converged outcomes need "
+                          f">= {converged} (lambda spans {res.edges_per_lambda:.1f} edges and the buckling "
+                          f"wavelength {wavelength * res.n_elements / material.length:.1f}); use "
+                          "n_elements='auto'", ResolutionWarning, stacklevel=3)
+        return res.n_elements, res.dt
+    n = min(max(res.n_elements, need), MAX_ELEMENTS)
     if n == res.n_elements:
         return n, res.dt
     return n, (auto_time_step(material, n, model) if dt is None else res.dt)
@@ -258,6 +273,6 @@ def impact_exponent(table: pd.DataFrame, length: str = "mean_fragment_length_m")
                          errors.to_numpy() if weighted else None)
 
 
-__all__ = ["Impact", "IMPACT_DRIVES", "impact_resolution", "impact_summary", "impact_sweep",
+__all__ = ["Impact", "IMPACT_DRIVES", "impact_resolution", "impact_speed", "impact_summary", "impact_sweep",
            "impact_exponent", "measured_buckling_wavelength", "straight_imperfect_rod",
            "default_duration"]

@@ -4,12 +4,13 @@ axially, Gladden et al. 2005)."""
 
 from __future__ import annotations
 
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Optional
 
 import typer
 
-from ..material import preset
+from ..material import ParameterError, preset
 from ..units import UserError, parse_quantity, parse_range
 from .experiment import check_figure_path
 from .output import emit
@@ -21,6 +22,34 @@ Opt = typer.Option
 
 #: --figure of both commands
 FIGURE_HELP = "write the figure to FILE (.png, .pdf or .svg)"
+#: the names rodbreak.release and rodbreak.impact give their settings in messages, and the options that set them
+OPTION_NAMES = {"sigma_c": "--critical-stress", "critical_stress": "--critical-stress", "curvature": "--curvature",
+                "end_distance": "--end-distance", "twist": "--twist", "position": "--position", "mode": "--mode",
+                "min_fragment_length": "--min-fragment-length", "n_elements": "--elements",
+                "fracture_model": "--fracture-model", "duration": "--duration", "drive": "--drive",
+                "speed": "--speed", "imperfection": "--imperfection", "seed": "--seed", "material": "--material"}
+
+
+@contextmanager
+def named_options():
+    """ParameterErrors of the library whose message starts with a setting's name re-raised as
+    UserErrors naming its option (OPTION_NAMES), as the user typed it."""
+    try:
+        yield
+    except ParameterError as err:
+        text = str(err)
+        name = text.split(" ", 1)[0]
+        if name not in OPTION_NAMES:
+            raise
+        raise UserError(OPTION_NAMES[name] + text[len(name):]) from None
+
+
+def positive_quantity(text: str, kind: str, option: str) -> float:
+    """An option's quantity in SI, UserError naming the option unless > 0."""
+    value = parse_quantity(text, kind, option)
+    if not value > 0.0:
+        raise UserError(f"{option} must be > 0, got {text!r}")
+    return value
 
 
 def release(
@@ -30,11 +59,12 @@ def release(
         "none: the elastica of --end-distance")),
     end_distance: Optional[str] = Opt(None, metavar="LENGTH", help=help_text(
         "release the elastica bent (and twisted by --twist) to this end-to-end distance D, e.g. 18cm")),
-    twist: str = Opt("0deg", metavar="ANGLE", help=help_text("total twist Tw of the elastica, e.g. 300deg")),
+    twist: Optional[str] = Opt(None, metavar="ANGLE", help=help_text(
+        "total twist Tw of the elastica (with --end-distance), e.g. 300deg", "0 deg")),
     mode: str = Opt("cut", metavar="MODE", help=help_text(
         "cut: a crack at --position; end: the far end let go (the joint next to its holder cut)")),
     position: Optional[str] = Opt(None, metavar="LENGTH", help=help_text(
-        "arc length of the cut, e.g. 12cm", "L / 2")),
+        "arc length of the cut (--mode cut), e.g. 12cm", "L / 2")),
     min_fragment_length: Optional[str] = Opt(None, metavar="LENGTH", help=help_text(
         "minimum fragment length lambda of a second fracture, e.g. 3cm", "the material's, else 3 cm")),
     critical_stress: Optional[str] = Opt(None, metavar="STRESS", help=help_text(
@@ -53,22 +83,25 @@ def release(
 
     The overshoot is compared with the similarity solution kappa/kappa0 = f(s / sqrt(c_b t)), largest 1.428 at s^2 = 4 pi c_b t.
     JSON keys (README): overshoot (the largest kappa/kappa0 in the similarity window), second_fracture, window_s, ..."""
+    from ..fracture import fracture_model as fracture_model_of
     from ..release import Release
-    from ..resolution import parse_elements
 
     check_figure_path(figure)
-    mat = preset(material)
+    with named_options():
+        mat = preset(material)
+        fracture_model_of(fracture_model)
+    check_release_options(curvature, end_distance, twist, mode, position)
     settings = dict(
-        curvature=None if curvature is None else parse_quantity(curvature, "curvature", "--curvature"),
+        curvature=None if curvature is None else positive_quantity(curvature, "curvature", "--curvature"),
         end_distance=None if end_distance is None else parse_quantity(end_distance, "length", "--end-distance"),
-        twist=parse_quantity(twist, "angle", "--twist"), mode=mode,
-        position=None if position is None else parse_quantity(position, "length", "--position"),
-        min_fragment_length=None if min_fragment_length is None else parse_quantity(
+        twist=0.0 if twist is None else parse_quantity(twist, "angle", "--twist"), mode=mode,
+        position=None if position is None else release_position(mat, position),
+        min_fragment_length=None if min_fragment_length is None else positive_quantity(
             min_fragment_length, "length", "--min-fragment-length"),
-        sigma_c=None if critical_stress is None else parse_quantity(critical_stress, "stress", "--critical-stress"),
-        n_elements=parse_elements(elements), fracture_model=fracture_model,
-        duration=None if duration is None else parse_quantity(duration, "time", "--duration"))
-    with feedback_for(ctx, as_json) as feedback:
+        sigma_c=None if critical_stress is None else positive_quantity(critical_stress, "stress", "--critical-stress"),
+        n_elements=release_elements(elements), fracture_model=fracture_model,
+        duration=None if duration is None else positive_quantity(duration, "time", "--duration"))
+    with feedback_for(ctx, as_json) as feedback, named_options():
         note_compiling(feedback, None)
         result = Release(mat, **settings).run()
     summary = result.summary()
@@ -78,6 +111,46 @@ def release(
 
         summary["figure"] = str(save_figure(plot_release(result), figure)[0])
     emit(summary, as_json, "rodbreak release")
+
+
+def check_release_options(curvature, end_distance, twist, mode: str, position) -> None:
+    """UserError where the release's options contradict or would be ignored (the texts as typed)."""
+    from ..release import RELEASE_MODES
+
+    if (curvature is None) == (end_distance is None):
+        raise UserError("give exactly one of --end-distance (release the elastica) or --curvature (release a "
+                        "clamped arc)")
+    if mode not in RELEASE_MODES:
+        raise UserError(f"--mode must be one of {', '.join(RELEASE_MODES)}, got {mode!r}")
+    if mode == "end" and position is not None:
+        raise UserError("--position is where --mode cut cuts; --mode end frees the far end: drop --position")
+    if curvature is not None and twist is not None:
+        raise UserError("--twist is the twist of the elastica (--end-distance); a clamped arc (--curvature) is "
+                        "not twisted: drop --twist")
+
+
+def release_position(material, text: str) -> float:
+    """--position [m], in (0, L]."""
+    position = parse_quantity(text, "length", "--position")
+    if not 0.0 < position <= material.length:
+        raise UserError(f"--position must be in (0, {material.length * 100:g} cm] (along the rod, L = "
+                        f"{material.length * 100:g} cm), got {text!r}")
+    return position
+
+
+def release_elements(text: str) -> int | str:
+    """--elements of a release: 'auto' or an integer in [MIN_RELEASE_ELEMENTS, MAX_ELEMENTS]."""
+    from ..release import MIN_RELEASE_ELEMENTS
+    from ..resolution import MAX_ELEMENTS, parse_elements
+
+    try:
+        n_elements = parse_elements(text)
+    except ParameterError:
+        n_elements = None
+    if n_elements is None or (n_elements != "auto" and n_elements < MIN_RELEASE_ELEMENTS):
+        raise UserError(f"--elements must be 'auto' or an integer in [{MIN_RELEASE_ELEMENTS}, {MAX_ELEMENTS}] "
+                        f"(a cut needs two edges on each side), got {text!r}")
+    return n_elements
 
 
 def impact(
@@ -118,19 +191,78 @@ def impact(
 
     check_figure_path(figure)
     speeds = parse_range(speed, "speed", "--speed")
-    settings = {"drive": drive,
-                "min_fragment_length": parse_quantity(min_fragment_length, "length", "--min-fragment-length"),
+    settings = {"drive": drive, "min_fragment_length": impact_min_fragment_length(material, min_fragment_length),
                 "imperfection": parse_quantity(imperfection, "length", "--imperfection"),
                 "fracture_model": fracture_model, "n_elements": parse_elements(elements), "material": material}
+    check_impact_options(settings)
     if duration is not None:
-        settings["duration"] = parse_quantity(duration, "time", "--duration")
+        settings["duration"] = positive_quantity(duration, "time", "--duration")
     if at_least_one("--samples", samples) == 1 and len(speeds) == 1:
+        refuse_sweep_options(out=out, workers=workers, scheduler=scheduler)
         summary = _one_impact(ctx, float(speeds[0]), seed, settings, figure, as_json)
     else:
-        if out is None:
-            raise UserError("--out must be given for several speeds or samples (the sweep's folder, resumable)")
+        check_impact_sweep(preset(material), speeds, out, workers)
         summary = _impact_sweep(ctx, speeds, samples, seed, settings, out, workers, scheduler, figure, as_json)
     emit(summary, as_json, "rodbreak impact")
+
+
+def impact_min_fragment_length(material: str, text: str) -> float:
+    """--min-fragment-length [m] of an impact, in (0, L)."""
+    with named_options():
+        length = preset(material).length
+    value = positive_quantity(text, "length", "--min-fragment-length")
+    if value >= length:
+        raise UserError(f"--min-fragment-length must be in (0, {length * 100:g} cm) (the rod length), got {text!r}")
+    return value
+
+
+def check_impact_options(settings: dict) -> None:
+    """UserError naming the option where --drive, --fracture-model, --material or --imperfection is
+    wrong, before any run (a sweep's points would fail one by one)."""
+    from ..fracture import fracture_model
+    from ..impact import IMPACT_DRIVES
+
+    if settings["drive"] not in IMPACT_DRIVES:
+        raise UserError(f"--drive must be one of {', '.join(IMPACT_DRIVES)}, got {settings['drive']!r}")
+    with named_options():
+        fracture_model(settings["fracture_model"])
+        preset(settings["material"])
+    if not settings["imperfection"] >= 0.0:
+        raise UserError(f"--imperfection must be >= 0 m, got {settings['imperfection']:g} m")
+
+
+#: the fewest different speeds the sweep's power-law fits take
+MIN_FIT_SPEEDS = 3
+
+
+def refuse_sweep_options(**given) -> None:
+    """UserError naming the first sweep option (--out, --workers, --scheduler) given to a single impact run."""
+    for name, value in given.items():
+        if value is not None:
+            raise UserError(f"--{name} is for a sweep over several speeds or --samples; one speed and one "
+                            f"sample run here and write nothing: drop --{name}, or give several speeds")
+
+
+def check_impact_sweep(material, speeds, out: Path | None, workers: int | None) -> None:
+    """UserError, before any run, where a sweep of speeds [m/s] cannot give its exponent fit, has a
+    speed out of range or no folder."""
+    from ..impact import impact_speed
+    from .studies import at_least_one
+
+    for value in speeds:
+        try:
+            impact_speed(material, float(value))
+        except ParameterError as err:
+            raise UserError(f"--{err}") from None
+    distinct = sorted({float(v) for v in speeds})
+    if len(distinct) < MIN_FIT_SPEEDS:
+        raise UserError(f"--speed must give at least {MIN_FIT_SPEEDS} different speeds for the sweep's "
+                        f"power-law fit of the fragment length, got {len(distinct)} "
+                        f"({', '.join(f'{v:g} m/s' for v in distinct)}); for one speed leave --samples at 1")
+    if out is None:
+        raise UserError("--out must be given for several speeds or samples (the sweep's folder, resumable)")
+    if workers is not None:
+        at_least_one("--workers", workers)
 
 
 def _one_impact(ctx, speed: float, seed: int, settings: dict, figure, as_json: bool) -> dict:
@@ -138,8 +270,9 @@ def _one_impact(ctx, speed: float, seed: int, settings: dict, figure, as_json: b
     from ..impact import Impact, impact_summary
 
     options = dict(settings)
-    mat = preset(options.pop("material"))
-    with feedback_for(ctx, as_json) as feedback:
+    with named_options():
+        mat = preset(options.pop("material"))
+    with feedback_for(ctx, as_json) as feedback, named_options():
         note_compiling(feedback, None)
         result = Impact(mat, speed, seed=seed, **options).run()
     summary = impact_summary(result)
@@ -153,19 +286,19 @@ def _one_impact(ctx, speed: float, seed: int, settings: dict, figure, as_json: b
 def _impact_sweep(ctx, speeds, samples: int, seed: int, settings: dict, out: Path, workers,
                   scheduler, figure, as_json: bool) -> dict:
     """Impact runs over speeds x samples as a resumable sweep in out, the exponent fit and its figure."""
-    from ..impact import impact_exponent
     from ..io import write_table
     from ..sweep import ensemble_points, run_sweep
+    from .stopping import saved_on_interrupt, sweeps_saved
 
     base = [{"protocol": "impact", "speed": float(v), **settings} for v in speeds]
     points = ensemble_points(base, samples, seed)
-    with feedback_for(ctx, as_json) as feedback:
+    with saved_on_interrupt(sweeps_saved(out)), feedback_for(ctx, as_json) as feedback:  # finished points kept
         note_compiling(feedback, scheduler)
         feedback.watch(SweepWatch(feedback, out, "impact"))
         table = run_sweep("rodbreak.protocols:run_point", points, out, workers=workers,
                           scheduler=scheduler, progress=False)
     ok = table[table["status"] == "ok"]
-    fit = impact_exponent(ok)
+    fit = _fragment_length_fit(ok, speeds, out)
     wavelength_fit = _wavelength_fit(ok)
     summary = {"speeds_m_s": [float(v) for v in speeds], "runs": int(len(ok)),
                "exponent": fit.exponent, "exponent_stderr": fit.exponent_stderr,
@@ -181,6 +314,21 @@ def _impact_sweep(ctx, speeds, samples: int, seed: int, settings: dict, out: Pat
 
         summary["figure"] = str(save_figure(plot_impact_scaling(ok, fit, wavelength_fit), figure)[0])
     return summary
+
+
+def _fragment_length_fit(table, speeds, out: Path):
+    """The fragment length's power law in V; UserError naming the speeds that did not break the
+    rod where fewer than MIN_FIT_SPEEDS did (the runs stay in out)."""
+    from ..impact import impact_exponent
+
+    broken = {float(v) for v in table.loc[table["n_fragments"] >= 2, "speed_m_s"]}
+    if len(broken) < MIN_FIT_SPEEDS:
+        unbroken = sorted({float(v) for v in speeds} - broken)
+        raise UserError(f"--speed: the rod broke at {len(broken)} of the {len({float(v) for v in speeds})} "
+                        f"speeds, the fit needs {MIN_FIT_SPEEDS} (no fracture or no finished run at "
+                        f"{', '.join(f'{v:g} m/s' for v in unbroken)}): add faster speeds or a longer "
+                        f"--duration; the runs are kept in {out / 'results.csv'}")
+    return impact_exponent(table)
 
 
 def _wavelength_fit(table):
