@@ -26,18 +26,19 @@ from .damping import (MAX_ROD_INERTIA_FRACTION, DecayFit, critical_damping_ratio
 from .estimates import (RADIUS_SOURCE, Estimate, as_estimate, correlation, covariance, measured, named_source,
                         new_source, propagate)
 from .tables import (HEADER, buckling_from_csv, decay_from_csv, density_from_csv, parse_header,
-                     pendulum_from_csv, radius_from_csv, read_bench_table, strengths_from_csv, to_si)
-from .trials import TRIAL_COLUMNS, critical_curvatures, import_trials, read_trials
+                     pendulum_from_csv, radius_from_csv, read_bench_table, read_strengths, strengths_from_csv,
+                     to_si)
+from .trials import MAX_FRAGMENTS, TRIAL_COLUMNS, critical_curvatures, import_trials, read_trials
 
 __all__ = [
     "EFFECTIVE_LENGTH_FACTORS", "HEADER", "MAX_ROD_INERTIA_FRACTION", "RADIUS_SOURCE", "STANDARD_GRAVITY",
-    "TAN_ROOT", "TRIAL_COLUMNS",
+    "MAX_FRAGMENTS", "TAN_ROOT", "TRIAL_COLUMNS",
     "BucklingFit", "Calibration", "DecayFit", "Estimate", "PendulumFit",
     "as_estimate", "buckling_from_csv", "calibrate_material", "correlation", "covariance",
     "critical_curvatures", "critical_damping_ratio", "damped_oscillation", "damped_oscillation_jacobian",
     "decay_from_csv", "density_from_csv", "density_from_weighing", "effective_length_factor",
     "fit_damped_oscillation", "import_trials", "measured", "named_source", "new_source", "parse_header",
     "pendulum_from_csv", "poisson_ratio_from_moduli", "propagate", "radius_from_csv", "radius_from_diameters",
-    "read_bench_table", "read_trials", "shear_modulus_from_pendulum", "strengths_from_csv", "to_si", "twist_damping_from_pendulum",
+    "read_bench_table", "read_strengths", "read_trials", "shear_modulus_from_pendulum", "strengths_from_csv", "to_si", "twist_damping_from_pendulum",
     "twist_damping_from_rod_mode", "youngs_modulus_from_buckling",
 ]

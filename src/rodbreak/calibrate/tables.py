@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import re
+import warnings
 from typing import Mapping
 
 import numpy as np
@@ -144,11 +145,52 @@ def decay_from_csv(path) -> DecayFit:
     return fit_damped_oscillation(table["time"], table["angle"])
 
 
-def strengths_from_csv(path, reference_length: float | None = None):
-    """Weibull modulus and scale (strength.WeibullFit) of measured strengths: a CSV with a column
-    'strength [MPa]' (any stress unit) and optionally 'length [cm]' (specimen lengths: the size
-    effect is fitted; the scale is that of reference_length [m], default the median length)."""
-    from ..strength import fit_weibull
+#: the fewest measured strengths a Weibull fit takes
+MIN_STRENGTHS = 3
 
+
+def read_strengths(path) -> pd.DataFrame:
+    """Measured strengths of a CSV: column 'strength' [Pa] (n,) and, where the file has one,
+    'length' [m] (n,); ParameterError naming the column unless there are MIN_STRENGTHS strengths
+    > 0 that differ (equal ones leave the Weibull modulus unidentifiable) and lengths > 0."""
     table = read_bench_table(path, {"strength": "Pa"}, optional={"length": "m"})
-    return fit_weibull(table["strength"], table["length"] if "length" in table else None, reference_length)
+    strength = table["strength"].to_numpy()
+    if strength.size < MIN_STRENGTHS or np.any(strength <= 0.0):
+        raise ParameterError(f"column 'strength' of {str(path)!r} must hold at least {MIN_STRENGTHS} strengths "
+                             f"> 0, got {strength.size} rows" + (" with one <= 0" if np.any(strength <= 0.0) else ""))
+    if np.ptp(strength) == 0.0:
+        raise ParameterError(f"column 'strength' of {str(path)!r} holds {strength.size} equal strengths "
+                             f"({strength[0]:.6g} Pa): with no spread the Weibull modulus is not identifiable "
+                             "(it would be infinite); a fixed strength is a critical stress")
+    if "length" in table and np.any(table["length"].to_numpy() <= 0.0):
+        raise ParameterError(f"column 'length' of {str(path)!r} must hold specimen lengths > 0")
+    return table
+
+
+def strengths_from_csv(path, reference_length: float | None = None):
+    """Weibull modulus and scale (strength.WeibullFit) of measured strengths (read_strengths): a CSV
+    with a column 'strength [MPa]' (any stress unit) and optionally 'length [cm]' (specimen
+    lengths: the size effect is fitted; the scale is that of reference_length [m], default the
+    median length). Without lengths the scale is the specimens' own: reference_length must be
+    None and the fit's reference_length is NaN (unknown). ParameterError where the strengths
+    spread too little for a modulus up to strength.MAX_MODULUS."""
+    from dataclasses import replace
+
+    from ..strength import MAX_MODULUS, fit_weibull
+
+    table = read_strengths(path)
+    if "length" not in table and reference_length is not None:
+        raise ParameterError(f"reference_length needs the specimens' lengths: {str(path)!r} has no column "
+                             "'length [cm]', so its Weibull scale is that of the specimens' own length")
+    with np.errstate(all="ignore"), warnings.catch_warnings():  # a near-degenerate fit is refused below
+        warnings.simplefilter("ignore", RuntimeWarning)
+        if "length" not in table:
+            fit = replace(fit_weibull(table["strength"]), reference_length=math.nan)
+        else:
+            fit = fit_weibull(table["strength"], table["length"], reference_length)
+    if not fit.modulus.nominal_value <= MAX_MODULUS:
+        spread = np.ptp(table["strength"]) / np.median(table["strength"])
+        raise ParameterError(f"column 'strength' of {str(path)!r} spreads by {100 * spread:.3g} % only: a Weibull "
+                             f"modulus above {MAX_MODULUS:g} ({fit.modulus.nominal_value:.3g}) is a fixed strength, "
+                             "a critical stress")
+    return fit

@@ -3,6 +3,7 @@ headers), with propagated uncertainties, and measured fracture trials mapped to 
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Optional
 
@@ -47,7 +48,8 @@ def calibrate(
         "CSV of measured strengths, column 'strength [MPa]' and optionally 'length [cm]' (specimen "
         "lengths: the size effect): the Weibull modulus m and scale, by maximum likelihood")),
     strength_length: Optional[str] = Opt(None, metavar="LENGTH", help=help_text(
-        "length whose Weibull scale is reported (with --strengths), e.g. 24cm", "the rod length L")),
+        "length whose Weibull scale is reported (with --strengths that have a 'length' column), e.g. 24cm",
+        "the rod length L; without specimen lengths the specimens' own")),
     material: str = Opt("spaghetti", metavar="NAME", help=help_text("preset for the constants not measured")),
     length: Optional[str] = Opt(None, metavar="LENGTH", help=help_text(
         "rod length L of the experiments, e.g. 24cm", MATERIAL_SETTINGS["length"].shown)),
@@ -58,6 +60,9 @@ def calibrate(
     """Material constants from bench data, with propagated uncertainties; trials mapped to kappa_c; Weibull strength statistics."""
     from .. import calibrate as cal
 
+    if strength_length is not None and strengths is None:
+        raise UserError("--strength-length is the length at which the --strengths fit gives its Weibull scale: "
+                        "give --strengths FILE, or drop --strength-length")
     base = preset(material)
     rod_length = base.length if length is None else parse_quantity(length, "length", "--length")
     radius = cal.radius_from_csv(calipers) if calipers else base.radius
@@ -87,9 +92,7 @@ def calibrate(
         payload["trials"] = mapped.to_dict(orient="records")
     weibull = None
     if strengths:
-        reference = rod_length if strength_length is None else parse_quantity(
-            strength_length, "length", "--strength-length")
-        weibull = cal.strengths_from_csv(strengths, reference)
+        weibull = cal.strengths_from_csv(strengths, strength_reference(strengths, strength_length, rod_length))
         payload["weibull"] = weibull.summary()
     if output:
         payload["files"] = write_calibration(table, mapped, output)
@@ -105,7 +108,29 @@ def calibrate(
         console.print(mapped.to_string(index=False))
     if weibull is not None:
         console.print(f"{'weibull_modulus':>24}: {weibull.modulus}")
-        console.print(f"{'weibull_scale [Pa]':>24}: {weibull.scale} at {weibull.reference_length:g} m")
+        at = (f"{weibull.reference_length:g} m" if math.isfinite(weibull.reference_length)
+              else "the specimens' length (the file has no 'length' column)")
+        console.print(f"{'weibull_scale [Pa]':>24}: {weibull.scale} at {at}")
+
+
+def strength_reference(strengths: Path, strength_length: str | None, rod_length: float) -> float | None:
+    """The length [m] whose Weibull scale is reported: --strength-length, else the rod length, where
+    the strengths file has specimen lengths; None (the specimens' own) where it has none, and then
+    UserError if --strength-length was given (a scale at a length needs the specimens' lengths)."""
+    from .. import calibrate as cal
+
+    if "length" not in cal.read_strengths(strengths):
+        if strength_length is not None:
+            raise UserError(f"--strength-length needs the specimens' lengths: {str(strengths)!r} has no column "
+                            "'length [cm]', so its Weibull scale is that of the specimens' own length; add "
+                            "the column, or drop --strength-length")
+        return None
+    if strength_length is None:
+        return rod_length
+    value = parse_quantity(strength_length, "length", "--strength-length")
+    if not value > 0.0:
+        raise UserError(f"--strength-length must be > 0, got {strength_length!r}")
+    return value
 
 
 def decay_damping(decay: Path, decay_length: str | None, inertia: float, density: float,
