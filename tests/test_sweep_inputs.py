@@ -177,6 +177,8 @@ def test_critical_stress_and_sigma_c_together_are_refused(capfd, tmp_path):
     (["phase-diagram", "--strength-disorder", "-1"], ["--strength-disorder: strength_disorder must be >= 0, got -1"]),
     (["phase-diagram", "--end-distance", "30cm,40cm"], ["--end-distance: end_distance must be in (0, L = 0.24 m)"]),
     (["phase-diagram", "--twist", "0deg,3000deg"], ["--twist"]),
+    (["phase-diagram", "--twist", ","], ["--twist must hold at least one value, got none"]),
+    (["quench", "--speeds", ""], ["--speeds must hold at least one value, got none"]),
     (["phase-diagram", "--min-fragment-length", "30cm"], ["--min-fragment-length"]),
     (["phase-diagram", "--material", "bogus"], ["--material: material must be one of ['spaghetti']"]),
     (["phase-diagram", "--workers", "0"], ["--workers must be an integer >= 1"]),
@@ -296,3 +298,42 @@ def test_ctrl_c_in_a_study_says_what_its_sweep_saved(capfd, tmp_path, monkeypatc
     assert code == 130 and stdout == ""
     assert err == [f"rodbreak: interrupted; 1 of 2 points are saved in {tmp_path / 'pd'}: rerun the same "
                    "command to resume"]
+
+
+# --- after the points: too few results for the analysis, said in one line ---------------------
+
+@pytest.fixture
+def quench_failing_at_1mm_s(monkeypatch):
+    """run_point, but a RuntimeError at 1 mm/s and a two-piece rod without C at the other speeds."""
+    def run_point(params):
+        if params["speed"] == 1e-3:
+            raise RuntimeError("no luck at 1 mm/s")
+        return {"n_fragments": 2, "fragment_lengths_m": [0.1, 0.14], "C": None}
+
+    monkeypatch.setattr(rodbreak.protocols, "run_point", run_point)
+    sweep.load_task.cache_clear()
+    yield
+    sweep.load_task.cache_clear()
+
+
+def test_too_few_results_for_the_fits_is_one_line_with_the_first_error(capfd, tmp_path, quench_failing_at_1mm_s):
+    out = tmp_path / "q"
+    code, stdout, err = rodbreak_cli(capfd, "quench", "--out", out, "--speeds", "1mm/s,2mm/s,3mm/s",
+                                     "--samples", "1", "--workers", "1", "--fracture-model", "paper")
+    assert_one_error_line(code, err, "quench: speeds whose rods broke, for the power-law fits: 2 of the 3 needed; "
+                          "1 of 3 points failed (first: RuntimeError: no luck at 1 mm/s); the table is in "
+                          f"{out / 'sweep' / 'results.csv'}")
+    assert len(records(out / "sweep")) == 3                     # the points are kept
+    with pytest.raises(ParameterError, match="phase diagram: points with a measured C: 0 of the 1 needed"):
+        reproduce.phase_diagram_experiment(tmp_path / "pd", [0.0], [0.19], fracture_model="paper", workers=1,
+                                           progress=False)
+
+
+def test_a_lambda_the_rod_cannot_break_at_is_refused_before_any_point(capfd, tmp_path):
+    line = refused(capfd, tmp_path, "quench", "--out", tmp_path / "out", "--speeds", "1um/s,2mm/s,3mm/s")
+    assert "--speeds: speed 1e-06 m/s gives a minimum fragment length lambda(v) = 0.222025 m, more than half " \
+           "the rod length (L / 2 = 0.12 m)" in line
+    for point in ({"min_fragment_length": 0.13, "end_distance": 0.2}, {"protocol": "impact", "speed": 30.0,
+                                                                       "min_fragment_length": 0.2}):
+        with pytest.raises(ParameterError, match=r"min_fragment_length must be at most L / 2 = 0.12 m"):
+            rodbreak.protocols.validate_point(point)

@@ -97,6 +97,18 @@ def model_axes(fracture_model: str) -> dict:
     return {"fracture_model": [fracture_model], **({"n_elements": [50]} if fracture_model == "paper" else {})}
 
 
+def require_results(table: pd.DataFrame, have: int, need: int, what: str, folder: Path) -> None:
+    """ParameterError, after the sweep, where its results hold fewer than need of what an analysis
+    needs (have of them): the count, the first point error and where the table is (the points are kept)."""
+    if have >= need:
+        return
+    errors = table.loc[table["status"] == "error", "error"]
+    failed = (f"; {len(errors)} of {len(table)} points failed (first: "
+              f"{(str(errors.iloc[0]).strip().splitlines() or ['unknown error'])[0][:200]})" if len(errors) else "")
+    raise ParameterError(f"{what}: {have} of the {need} needed{failed}; the table is in "
+                         f"{Path(folder) / 'sweep' / 'results.csv'}")
+
+
 def checked_points(points: list[dict], where: str) -> list[dict]:
     """points, each distinct one checked as run_point reads it (sweep.config.validate_points) before
     any of them runs: ParameterError naming where and the first bad point."""
@@ -154,6 +166,8 @@ def phase_diagram_experiment(folder, twists, end_distances, *, min_fragment_leng
     table = run_sweep(TASK, points, folder / "sweep", workers=workers, scheduler=scheduler,
                       progress=progress)
     ok = _ok(table)
+    require_results(table, int(ok["C"].notna().sum()) if "C" in ok else 0, 1,
+                    "phase diagram: points with a measured C", folder)
     mat = preset(material)
     C = analysis.estimate_C(ok)
     line_twist = np.linspace(0.0, theory.yield_twist(mat) * (1 - 1e-9), 200)
@@ -239,7 +253,9 @@ def quench_experiment(folder, speeds, *, samples: int = 2, strength_disorder: fl
     ok = _ok(table)
     ok["fragment_lengths_m"] = ok["fragment_lengths_m"].map(
         lambda v: json.loads(v) if isinstance(v, str) else v)
-    lengths = analysis.smallest_fragment_by_speed(ok, speed="speed_m_s", lengths="fragment_lengths_m")
+    lengths = analysis.smallest_fragment_by_speed(ok, speed="speed_m_s", lengths="fragment_lengths_m") \
+        if len(ok) else pd.DataFrame({"speed_m_s": []})
+    require_results(table, len(lengths), 3, "quench: speeds whose rods broke, for the power-law fits", folder)
     numbers = analysis.fragment_number_by_speed(ok, speed="speed_m_s", fragments="n_fragments")
     v = lengths["speed_m_s"].to_numpy()
     length_fit = analysis.fit_power_law(v, lengths["mean_smallest_length_m"], reference_x=REFERENCE_SPEED)

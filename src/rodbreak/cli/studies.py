@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from contextlib import AbstractContextManager
 from pathlib import Path
 from typing import Optional
 
@@ -90,7 +91,7 @@ def check_where_options(workers: int | None, scheduler: str | None) -> None:
     check_where(workers, scheduler)
 
 
-def saved_on_stop(out: Path, patterns: Sequence[str] = (".",)):
+def saved_on_stop(out: Path, patterns: Sequence[str] = (".",)) -> AbstractContextManager[None]:
     """The block of a study whose sweeps (in the folders under out that patterns name) keep their
     finished points: Ctrl-C or SIGTERM there ends the command with one line saying how many are saved
     (stopping.saved_on_interrupt, stopping.sweeps_saved)."""
@@ -107,6 +108,8 @@ def option_checks(base: dict, options: Sequence[tuple[str, str, Sequence]]) -> N
 
     known = dict(base)
     for option, setting, values in options:
+        if not values:
+            raise UserError(f"{option} must hold at least one value, got none")
         for value in values:
             try:
                 validate_point({**known, setting: value})
