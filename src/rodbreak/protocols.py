@@ -261,13 +261,23 @@ def _twist_settings(params: dict, material: Material) -> tuple[dict, float, floa
         sigma = critical_stress_value(sigma_c, material)
     if material.min_fragment_length is None:
         raise ParameterError("min_fragment_length must be given (>= 0 m): the material has none")
-    return ({"end_distance": end_distance, "critical_stress": sigma_c}, material.min_fragment_length, sigma)
+    return ({"end_distance": end_distance, "critical_stress": sigma_c},
+            _breakable(material.min_fragment_length, material), sigma)
+
+
+def _breakable(lam: float, material: Material) -> float:
+    """lam [m], or ParameterError beyond L / 2, where no joint leaves two pieces of at least lam (the
+    cascade's fracture_candidates) and the rod cannot break."""
+    if lam > material.length / 2:
+        raise ParameterError(f"min_fragment_length must be at most L / 2 = {material.length / 2:g} m for the "
+                             f"rod to break at all, got {lam:g} m")
+    return lam
 
 
 def _quench_settings(params: dict, material: Material, lam: float | None) -> tuple[dict, float, float]:
     """(Quench's speed, critical_stress, QUENCH_KEYS given and min_fragment_length lam [m] if given,
     lambda [m], sigma_c [Pa]) from params (taken out of it): a speed is required, lambda (lam, else
-    lambda(v)) must be below the rod length, and lam excludes lambda0 and v0 (which only make lambda(v))."""
+    lambda(v)) must be at most L / 2, and lam excludes lambda0 and v0 (which only make lambda(v))."""
     from dataclasses import fields
 
     if params.get("speed") is None:
@@ -279,16 +289,13 @@ def _quench_settings(params: dict, material: Material, lam: float | None) -> tup
     if lam is not None:
         if {"lambda0", "v0"} & set(given):
             raise ParameterError("give min_fragment_length (a fixed lambda) or lambda0 and v0 (lambda(v)), not both")
-        lam = require_positive("min_fragment_length", lam, "m")
-        if lam >= material.length:
-            raise ParameterError(f"min_fragment_length must be in (0, length = {material.length:g} m), "
-                                 f"got {lam:g} m")
-        given["min_fragment_length"] = lam
+        given["min_fragment_length"] = _breakable(require_positive("min_fragment_length", lam, "m"), material)
     else:
         lam = float(quench_fragment_length(speed, value["lambda0"], value["v0"]))
-        if lam >= material.length:
+        if lam > material.length / 2:
             raise ParameterError(f"speed {speed:g} m/s gives a minimum fragment length lambda(v) = {lam:g} m, "
-                                 f"not below the rod length {material.length:g} m: use a higher speed")
+                                 f"more than half the rod length (L / 2 = {material.length / 2:g} m), so the rod "
+                                 "cannot break: use a higher speed")
     sigma_c = params.pop("sigma_c", None)
     sigma = critical_stress_value(sigma_c, material)
     return {"speed": speed, "critical_stress": sigma_c, **given}, lam, sigma
@@ -310,6 +317,7 @@ def _impact_settings(params: dict, material: Material, lam: float | None, twist:
         raise ParameterError("protocol 'impact' takes no twist, shape_disorder or freeze_fragments")
     imperfection = require_nonnegative("imperfection", params.pop("imperfection", DEFAULT_IMPERFECTION), "m")
     lam = DEFAULT_MIN_FRAGMENT_LENGTH if lam is None else require_positive("min_fragment_length", lam, "m")
+    _breakable(lam, material)
     sigma_c = params.pop("sigma_c", None)
     sigma = critical_stress_value(sigma_c, material)
     return ({"speed": speed, "drive": drive, "imperfection": imperfection, "critical_stress": sigma_c,
