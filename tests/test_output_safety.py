@@ -438,3 +438,18 @@ def test_a_full_disk_in_a_writer_is_one_error_without_the_writers_complaints(tmp
     del caught
     gc.collect()
     assert complaints == [] and sys.unraisablehook == complaints.append  # silenced, and the hook restored
+
+
+def test_an_earlier_versions_empty_old_folders_go_and_its_partial_folders_stay(capfd, tmp_path, monkeypatch,
+                                                                             cascade_is):
+    here = tmp_path / "here"
+    (here / "..old-ab12cd34").mkdir(parents=True)  # what `--output .` left in the current folder
+    (tmp_path / ".here.old-ef56gh78").mkdir()
+    (tmp_path / ".here.old-full0000").mkdir()
+    (tmp_path / ".here.old-full0000" / "here").mkdir()  # an earlier run's files, moved aside: kept
+    legacy_partial = partial_folder(tmp_path, ".here.partial-x1y2z3w4", 1, marker=False)
+    monkeypatch.chdir(here)
+    code, _, err = rodbreak_cli(capfd, *RUN, "--output", ".")
+    assert code == 0 and err == []
+    assert names(here) == [folders.MARKER, *RUN_NAMES]
+    assert names(tmp_path) == [".here.old-full0000", legacy_partial.name, "here"]

@@ -11,8 +11,9 @@ Partial folders are named '.<name>.rodbreak-partial-<pid>-<hex>' beside a new fo
 '.rodbreak-partial-<pid>-<hex>' inside an existing one (so `--output .` works), and hold
 PARTIAL_MARKER (the pid and host of the process writing it). One whose process is gone (killed
 with -9, or the machine lost power) is removed by the next write to the same folder; a folder
-of that name without the marker, or of a live process or another host, is left alone.
-Folders get ordinary permissions (0777 less the umask).
+of that name without the marker, or of a live process or another host, is left alone; so is
+an earlier version's '.<name>.partial-*' folder (it names no process), but its empty '.old-'
+folders go. Folders get ordinary permissions (0777 less the umask).
 """
 
 from __future__ import annotations
@@ -81,9 +82,7 @@ def folder_contents(folder: Path, legacy_names: Iterable[str] = (), required: It
     """What the existing folder holds (FolderContents): its files are rodbreak's where MARKER
     lists them, or (no marker) where every entry is one of legacy_names and all of required are there."""
     folder = Path(folder)
-    inside = partial_pattern(None)
-    entries = sorted(e.name for e in os.scandir(folder) if e.name not in DESKTOP_LITTER
-                     and not (inside.match(e.name) and e.is_dir(follow_symlinks=False)))
+    entries = sorted(e.name for e in os.scandir(folder) if e.name not in DESKTOP_LITTER and not _rodbreaks_own(e))
     recorded = read_marker(folder)
     files = {name for name in entries if (folder / name).is_file()}
     if recorded is not None:
@@ -93,6 +92,19 @@ def folder_contents(folder: Path, legacy_names: Iterable[str] = (), required: It
     if entries and set(entries) <= legacy and set(required) <= files and set(entries) == files:
         return FolderContents(tuple(entries), ())
     return FolderContents((), tuple(entries))
+
+
+def _rodbreaks_own(entry: os.DirEntry) -> bool:
+    """Whether a folder's entry is one of rodbreak's partial folders, or an empty '..old-' folder an
+    earlier version left there."""
+    if not entry.is_dir(follow_symlinks=False):
+        return False
+    if partial_pattern(None).match(entry.name):
+        return True
+    if not legacy_old_pattern(None).match(entry.name):
+        return False
+    with os.scandir(entry.path) as inside:
+        return next(inside, None) is None
 
 
 def _named(entries: Sequence[str]) -> str:
@@ -171,20 +183,32 @@ def stale_partial(path: Path, pattern: re.Pattern) -> bool:
     return record.get("host") == socket.gethostname() and process_gone(int(match.group(1)))
 
 
+def legacy_old_pattern(name: str | None) -> re.Pattern:
+    """The names of the folders an earlier version moved a replaced folder into (tempfile's 8
+    characters): beside a folder called name, or inside one (name None: `--output .` made '..old-*' there)."""
+    return re.compile(rf"^\.{'' if name is None else re.escape(name)}\.old-[a-z0-9_]{{8}}$")
+
+
 def remove_stale_partials(folder: Path) -> list[Path]:
-    """Delete rodbreak's stale partial folders (stale_partial) beside folder and inside it; those removed."""
+    """Delete rodbreak's stale partial folders (stale_partial) beside folder and inside it, and the
+    empty '.old-' folders an earlier version left there; those removed."""
     folder = Path(folder)
-    places = [(Path(os.path.abspath(folder)).parent, partial_pattern(Path(os.path.abspath(folder)).name))]
+    name = Path(os.path.abspath(folder)).name
+    places = [(Path(os.path.abspath(folder)).parent, partial_pattern(name), legacy_old_pattern(name))]
     if folder.is_dir():
-        places.append((folder, partial_pattern(None)))
+        places.append((folder, partial_pattern(None), legacy_old_pattern(None)))
     removed = []
-    for place, pattern in places:
+    for place, pattern, legacy in places:
         with contextlib.suppress(OSError):
             for entry in os.scandir(place):
                 path = Path(place) / entry.name
                 if stale_partial(path, pattern):
                     shutil.rmtree(path, ignore_errors=True)
                     removed.append(path)
+                elif legacy.match(entry.name) and entry.is_dir(follow_symlinks=False):
+                    with contextlib.suppress(OSError):  # only if empty: rmdir removes nothing else
+                        path.rmdir()
+                        removed.append(path)
     return removed
 
 
