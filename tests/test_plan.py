@@ -33,9 +33,12 @@ def no_work(monkeypatch):
     monkeypatch.setattr(release.Release, "_held_shape", started)
 
 
-@pytest.fixture(scope="module")
-def warm():
-    """One refused command first, so that the timed calls do not pay the imports of a first call."""
+@pytest.fixture
+def warm(monkeypatch):
+    """One refused command first, so that the timed calls do not pay the imports of a first call;
+    the kernels taken as compiled (with a cold numba cache the commands announce the compile
+    first, a progress line that is not the refusal's)."""
+    monkeypatch.setattr(cli.progress, "kernels_cached", lambda: True)
     cli.main(["run", "--dt", "1e-12s", "--quiet"])
 
 
@@ -105,6 +108,9 @@ def test_the_api_refuses_alike_and_names_parameter_and_flag(no_work):
         protocols.validate_point({"protocol": "quench", "speed": 1e9})
     with pytest.raises(rb.ParameterError, match=r"the run would take 2e\+09 time steps .* limit of 1e\+09"):
         rb.simulate(rb.Rod.straight(MAT, 20), (), n_steps=2 * 10 ** 9, dt=1e-6, sample_interval=1.0)
+    rods = [rb.Rod.straight(MAT, 50)] * 50  # each fits, the ensemble would take 30 h
+    with pytest.raises(rb.ParameterError, match=r"about 30.1 h \(5e\+08 steps of 2550 vertices"):
+        rb.simulate_many(rods, (), n_steps=5 * 10 ** 8, dt=1e-6, sample_interval=1.0)
 
 
 def test_expected_wall_time_over_a_day_is_refused():

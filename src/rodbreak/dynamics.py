@@ -170,6 +170,7 @@ def simulate_many(rods, boundary=(), *, boundaries=None, duration: float | None 
         raise ParameterError(f"boundaries must give one set of conditions per rod ({len(rods)}), got {len(boundaries)}")
     lengths = [run_length(rod, dt, duration, n_steps, sample_interval, check_every) for rod in rods]
     dt, n_steps, sample_every, _ = lengths[0]
+    check_plan(dynamics_plan(sum(rod.n_vertices for rod in rods), dt, n_steps, sample_every))  # all together
     runs = [_Run(rod, conditions, n) for rod, conditions, (_, _, _, n) in zip(rods, boundaries, lengths)]
     loop = kernels.integrate_each_threaded if threads else kernels.integrate_each
     vertices = sum(run.state.n_vertices for run in runs)
