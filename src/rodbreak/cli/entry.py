@@ -109,7 +109,8 @@ def _one_line_warning(message, category, filename, lineno, file=None, line=None)
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run the command line; user errors give one line on stderr and exit code 2."""
+    """Run the command line; its exit code. Every failure is one line on stderr: the user's input
+    (or a full disk) exit code 2, the unexpected 1, Ctrl-C 130 and SIGTERM 143 (module docstring)."""
     from ..dynamics import SimulationError
     from ..statics import StaticsError
 
@@ -126,7 +127,7 @@ def main(argv: list[str] | None = None) -> int:
         except stopping.Interrupted as exc:  # a command that said what it saved
             return _stopped(sigterm, exc.saved)
         except SystemExit as exc:  # typer.Exit inside commands; a sweep's own line on Ctrl-C (130)
-            code = int(exc.code or 0)
+            code = exc.code if isinstance(exc.code, int) else int(exc.code is not None)
             return sigterm.exit_code() if code == stopping.SIGINT_EXIT else code
         except KeyboardInterrupt:  # Ctrl-C (or SIGTERM) outside typer's own handling (e.g. while it starts)
             return _stopped(sigterm)
