@@ -20,6 +20,7 @@ from rodbreak import cli, reproduce, sweep
 from rodbreak.material import ParameterError
 from rodbreak.sweep import store
 from rodbreak.sweep.config import TAIL, sweep_points
+from rodbreak.units import UserError
 from test_sweep_errors import FAST, assert_one_error_line, records, rodbreak_cli, write_config
 
 
@@ -141,8 +142,13 @@ def test_the_range_checked_is_the_stated_tail_of_each_distribution():
     assert distribution_range(("uniform", 1.0, 2.0)) == (1.0, 2.0)
     low, high = distribution_range(("weibull", 19e6, 6.0))
     assert stats.weibull_min(6.0, scale=19e6).cdf(low) == pytest.approx(TAIL)
-    # a normal whose 5 sd stay positive is accepted, and its draws are checked one by one
-    assert len(sweep_points({"samples": 4, "distributions": {"sigma_c": ["normal", "19 MPa", "1 MPa"]}})) == 4
+    # a normal whose 5 sd stay valid is accepted (the README's example), and its draws are checked one by one
+    readme = {"samples": 5, "seed": 1, "grid": {"twist": "0deg:300deg:6"},
+              "fixed": {"min_fragment_length": "3 cm", "strength_disorder": 0.02},
+              "distributions": {"sigma_c": ["normal", "19 MPa", "1 MPa"], "radius": ["normal", "0.7 mm", "0.03 mm"]}}
+    assert len(sweep_points(readme)) == 30
+    with pytest.raises(UserError, match=r"sweep config: point 2 \(radius=0.000721587, sigma_c=1.86691e\+07, sample=2\): twist must be"):
+        sweep_points({**readme, "grid": {"twist": ["355deg"]}})      # a draw too weak for 355 deg of twist
 
 
 def test_a_decimal_comma_in_any_section_is_refused_before_any_point(capfd, tmp_path):

@@ -14,7 +14,7 @@ import json
 import math
 
 from ..material import ParameterError
-from ..protocols import POINT_KINDS, PROTOCOLS, validate_point
+from ..protocols import MATERIAL_KEYS, POINT_KINDS, PROTOCOLS, validate_point
 from ..units import DIMENSIONS, PLAIN_KINDS, UserError, parse_quantity, parse_range, parse_setting, shown
 from .points import check_distribution, check_point_count, ensemble_points, grid_points
 
@@ -30,6 +30,9 @@ PLAIN_PARAMETERS = ("sigma", "modulus")
 #: the probability a distribution's draws may leave the range checked before any point runs, at each end:
 #: a normal's mean +- 5 sd (scipy.stats.norm.sf(5))
 TAIL = 2.866515718791933e-07
+#: the settings of a point that a distribution's range is checked with (check_ranges): the protocol,
+#: the material and the speed a quench or impact needs
+RANGE_CONTEXT = ("protocol", "material", *MATERIAL_KEYS, "speed")
 #: settings that name one thing twice: giving both would leave one of them unused
 ALIASES = (("critical_stress", "sigma_c"),)
 
@@ -133,18 +136,21 @@ def distribution_range(spec: tuple) -> tuple[float, float]:
 
 
 def check_ranges(bases: list[dict], distributions: dict[str, tuple], given: dict) -> None:
-    """UserError unless each distribution's range (distribution_range) is valid on every distinct base
-    point (protocols.validate_point with the value at either end): a normal that can draw a negative
-    critical stress or Weibull modulus is refused, not truncated (given: the entries as written)."""
-    distinct = {json.dumps(base, sort_keys=True, default=str): base for base in bases}.values()
+    """UserError unless each distribution's range (distribution_range) holds valid values of its
+    setting: protocols.validate_point with the value at either end on each distinct base point's
+    RANGE_CONTEXT, so a normal that can draw a negative critical stress or Weibull modulus is refused,
+    not truncated (given: the entries as written). How a drawn value goes with the point's other
+    settings (a low sigma_c with a high twist) is checked on each drawn point (validate_points)."""
+    contexts = {json.dumps(context, sort_keys=True, default=str): context
+                for context in ({k: v for k, v in base.items() if k in RANGE_CONTEXT} for base in bases)}
     for name, spec in distributions.items():
         if spec[0] == "fixed":
             continue
         unit = DIMENSIONS[SETTING_KINDS[name]][0]
         for end, value in zip(("low", "high"), distribution_range(spec)):
-            for base in distinct:
+            for context in contexts.values():
                 try:
-                    validate_point({**{k: v for k, v in base.items() if k != "index"}, name: value})
+                    validate_point({**context, name: value})
                 except ParameterError as exc:
                     raise UserError(
                         f"sweep config: [distributions] {name} = {shown(given[name])} can draw {name} = "
