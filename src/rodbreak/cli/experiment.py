@@ -83,24 +83,26 @@ def run(
     check_figure_path(figure)
     from .. import cascade  # noqa: F401  (its imports, numba's among them, before the clock starts)
 
-    with feedback_for(ctx, as_json, delayed=True) as feedback:
-        note_compiling(feedback)
-        reporting = cascade_options(feedback)
-        feedback.stage("run: building the loading path" if reporting
-                       else "run: building the loading path, then the cascade")
-        started = time.monotonic()
-        result = run_experiment(settings, **reporting)
-        summary = result.summary()
-        note_relaxed_shape(summary)
-        if folder is not None:
-            feedback.stage(f"run: writing {folder}")
-            summary["files"] = write_run_outputs(result, settings, folder, movie, force=force)
-        if figure is not None:
-            feedback.stage(f"run: drawing {figure}")
-            with saved_on_interrupt(lambda: None if folder is None else f"the run's files are saved in {folder}"):
+    written = []  # the run's --output folder, once complete: what Ctrl-C then says is saved
+    with saved_on_interrupt(lambda: f"the run's files are saved in {written[0]}" if written else None):
+        with feedback_for(ctx, as_json, delayed=True) as feedback:
+            note_compiling(feedback)
+            reporting = cascade_options(feedback)
+            feedback.stage("run: building the loading path" if reporting
+                           else "run: building the loading path, then the cascade")
+            started = time.monotonic()
+            result = run_experiment(settings, **reporting)
+            summary = result.summary()
+            note_relaxed_shape(summary)
+            if folder is not None:
+                feedback.stage(f"run: writing {folder}")
+                summary["files"] = write_run_outputs(result, settings, folder, movie, force=force)
+                written.append(folder)
+            if figure is not None:
+                feedback.stage(f"run: drawing {figure}")
                 summary["files"] = summary.get("files", []) + write_run_figures(result, figure)
-        feedback.finish(f"run done in {time.monotonic() - started:.1f} s")
-    emit(summary, as_json, "rodbreak run")
+            feedback.finish(f"run done in {time.monotonic() - started:.1f} s")
+        emit(summary, as_json, "rodbreak run")
 
 
 def check_figure_path(figure: Path | None) -> None:
