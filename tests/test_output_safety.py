@@ -453,3 +453,19 @@ def test_an_earlier_versions_empty_old_folders_go_and_its_partial_folders_stay(c
     assert code == 0 and err == []
     assert names(here) == [folders.MARKER, *RUN_NAMES]
     assert names(tmp_path) == [".here.old-full0000", legacy_partial.name, "here"]
+
+
+def test_a_large_hdf5_file_is_written_in_place_only_where_the_disk_has_room(tmp_path, monkeypatch, small_cascade):
+    import collections
+    import shutil
+
+    monkeypatch.setattr(io.files, "MEMORY_IMAGE_LIMIT", 0)  # every file counts as large
+    path = io.save_trajectory(small_cascade, tmp_path / "t.h5")
+    assert io.load_trajectory(path).n_fragments == small_cascade.summary()["n_fragments"]
+    usage = collections.namedtuple("usage", "total used free")
+    monkeypatch.setattr(shutil, "disk_usage", lambda place: usage(2 ** 30, 2 ** 30 - 2 ** 20, 2 ** 20))
+    with pytest.raises(OSError) as caught:
+        io.write_vtk_series(small_cascade, tmp_path / "c.vtkhdf")
+    assert caught.value.errno == errno.ENOSPC and caught.value.filename == str(tmp_path / "c.vtkhdf")
+    assert "MiB to write, 1 MiB free" in caught.value.strerror
+    assert names(tmp_path) == ["t.h5"]

@@ -11,6 +11,7 @@ import io
 import json
 import math
 import os
+import shutil
 from contextlib import contextmanager
 from pathlib import Path
 from typing import IO, Iterator
@@ -79,17 +80,45 @@ def atomic_write(path, mode: str = "w", encoding: str | None = "utf-8",
                 yield handle
 
 
+#: the largest HDF5 file [bytes] atomic_hdf5 builds in memory; a larger one is written in place,
+#: after a check that the disk has room for it
+MEMORY_IMAGE_LIMIT = 256 * 2 ** 20
+
+
 @contextmanager
-def atomic_hdf5(path) -> Iterator["h5py.File"]:
-    """Yield an HDF5 file (h5py.File, mode 'w') built in memory; when the block succeeds, its bytes
-    replace path atomically (atomic_write), so a full disk is an OSError naming path."""
+def atomic_hdf5(path, expected_bytes: int = 0) -> Iterator["h5py.File"]:
+    """Yield an HDF5 file (h5py.File, mode 'w') that replaces path atomically when the block
+    succeeds. Up to MEMORY_IMAGE_LIMIT expected_bytes (the data to store, an upper bound) it is
+    built in memory and its bytes written by atomic_write, so a full disk is an OSError naming
+    path; a larger one is written in place (atomic_path) once check_free_space finds room for it."""
     import h5py
 
+    if expected_bytes > MEMORY_IMAGE_LIMIT:
+        check_free_space(Path(path), expected_bytes)
+        with atomic_path(path) as tmp, h5py.File(tmp, "w") as h5:
+            yield h5
+        return
     image = io.BytesIO()
     with h5py.File(image, "w") as h5:
         yield h5
     with atomic_write(path, "wb") as handle:
         handle.write(image.getbuffer())
+
+
+#: room [bytes] left beyond a file's own size before a disk counts as too full to write it
+FREE_SPACE_MARGIN = 64 * 2 ** 20
+
+
+def check_free_space(path: Path, size: int) -> None:
+    """OSError ENOSPC naming path, before anything is written, where its disk has less than size
+    plus FREE_SPACE_MARGIN bytes free."""
+    place = Path(os.path.abspath(path)).parent
+    while not place.exists() and place != place.parent:
+        place = place.parent
+    free = shutil.disk_usage(place).free
+    if free < size + FREE_SPACE_MARGIN:
+        raise OSError(errno.ENOSPC, f"{os.strerror(errno.ENOSPC)} ({size / 2 ** 20:.0f} MiB to write, "
+                      f"{free / 2 ** 20:.0f} MiB free)", str(path))
 
 
 #: the errno values of a full disk or quota

@@ -180,7 +180,9 @@ def save_trajectory(result, path, *, seed: int | None = None, attrs: dict | None
     if kind == "cascade" or hasattr(result, "C"):
         C = getattr(result, "C", None)
         root["C"] = None if C is None else float(C)
-    with atomic_hdf5(path) as h5:
+    history_bytes = sum(np.asarray(getattr(result, name)).nbytes for name in HISTORY_UNITS
+                        if getattr(result, name, None) is not None)
+    with atomic_hdf5(path, expected_bytes=history_bytes) as h5:
         _write_attrs(h5, root)
         _write_attrs(h5, extra)
         for name, units in HISTORY_UNITS.items():

@@ -259,7 +259,10 @@ def write_vtkhdf(path, times: np.ndarray, points: np.ndarray, lines: Sequence[Se
     n_points = points.shape[1]
     flat = _step_lines(lines)
     steps = np.arange(n_steps, dtype=np.int64)
-    with atomic_hdf5(path) as h5:
+    data_bytes = points.nbytes + sum(np.asarray(v).nbytes for v in (point_data or {}).values()) + \
+        sum(np.asarray(v).nbytes for per_step in (cell_data or {}).values() for v in per_step) + \
+        sum(np.asarray(v).nbytes for v in flat.values())
+    with atomic_hdf5(path, expected_bytes=data_bytes) as h5:
         root = h5.create_group("VTKHDF")
         root.attrs["Version"] = np.array(VTKHDF_VERSION, dtype=np.int64)
         root.attrs.create("Type", np.bytes_("PolyData"), dtype=h5py.string_dtype("ascii", len("PolyData")))
