@@ -11,12 +11,15 @@ import typer
 
 from ..material import ParameterError
 from ..units import UserError, parse_integer, shown
+from .option_names import COMMON_OPTION_NAMES, named_options
 from .output import as_list, emit
 from .progress import Feedback, feedback_for, note_compiling
 from .settings import (CONFIG_HELP, JSON_HELP, CONVERGE_SETTINGS, help_text, load_config, material_from,
                        model_from, option, resolve)
 
 Opt = typer.Option
+#: converge's settings by their Python names in the library's messages, and its options (the mesh is --levels)
+CONVERGE_OPTION_NAMES = {**COMMON_OPTION_NAMES, "n_elements": "--levels", "levels": "--levels"}
 
 
 def converge(
@@ -53,8 +56,15 @@ def converge(
         crack_speed=crack_speed, incubation_time=incubation_time, criterion=criterion, duration=duration,
         material=material, length=length, radius=radius, density=density, youngs_modulus=youngs_modulus,
         poisson_ratio=poisson_ratio, twist_damping=twist_damping), load_config(config))
+    if settings["end-distance"] is not None and settings["critical-stress"] is not None:
+        raise UserError("give --end-distance (replay a measured trial) or --critical-stress (predict), not both")
+    given = [f"--{name}" for name in ("crack-speed", "incubation-time") if settings[name] is not None]
+    if settings["fracture-model"] == "paper" and given:
+        raise UserError(f"{' and '.join(given)} {'apply' if len(given) > 1 else 'applies'} to --fracture-model "
+                        "dynamic only; the paper model breaks instantly")
     ladder = parse_levels(settings["levels"])
-    mat = material_from(settings)
+    with named_options(CONVERGE_OPTION_NAMES):
+        mat = material_from(settings)
     replay = settings["end-distance"] is not None
     from .. import cascade  # noqa: F401  (its imports, numba's among them, before the clock starts)
 
@@ -62,11 +72,12 @@ def converge(
         note_compiling(feedback)
         started = time.monotonic()
         feedback.stage("converge: choosing the meshes")
-        report = converge_cascade(mat, settings["twist"], end_distance=settings["end-distance"],
-                                  critical_stress=None if replay else settings["critical-stress"],
-                                  min_fragment_length=settings["min-fragment-length"], levels=ladder,
-                                  fracture_model=model_from(settings), criterion=settings["criterion"],
-                                  duration=settings["duration"], progress=level_progress(feedback, ladder))
+        with named_options(CONVERGE_OPTION_NAMES):
+            report = converge_cascade(mat, settings["twist"], end_distance=settings["end-distance"],
+                                      critical_stress=None if replay else settings["critical-stress"],
+                                      min_fragment_length=settings["min-fragment-length"], levels=ladder,
+                                      fracture_model=model_from(settings), criterion=settings["criterion"],
+                                      duration=settings["duration"], progress=level_progress(feedback, ladder))
         feedback.finish(f"converge done in {time.monotonic() - started:.1f} s")
     payload = report.summary()
     if out is not None:
@@ -123,21 +134,37 @@ def write_convergence(report, payload: dict, out: Path) -> list[str]:
     return [str(table), str(report_path)] + [str(p) for p in figure]
 
 
+#: the columns of the printed convergence table (level_cells), also the README's
+LEVEL_COLUMNS = ("N", "dt (ns)", "edges/lambda", "pieces", "crack times (us)", "kappa_c (1/m)", "C",
+                 "max time change", "ok")
+
+
+def level_cells(row: dict) -> list[str]:
+    """The printed cells of one level of a convergence report (LEVEL_COLUMNS): dt in ns, crack
+    times in us, the change as a percentage ('pieces differ' where the count changed, '-' at the first)."""
+    change = row.get("max_time_change")
+    if "same_count" not in row:
+        change_text = "-"
+    elif not row["same_count"]:
+        change_text = "pieces differ"
+    else:
+        change_text = "-" if change is None else f"{100 * change:.1f} %"
+    return [str(row["n_elements"]), f"{row['dt_s'] * 1e9:.0f}", f"{row['edges_per_lambda']:.1f}",
+            str(row["n_fragments"]), " ".join(f"{t * 1e6:.1f}" for t in row["crack_times_s"]),
+            f"{row['kappa_c_per_m']:.4g}", "-" if row["C"] is None else f"{row['C']:.3f}",
+            change_text, str(row.get("ok", "-"))]
+
+
 def print_convergence(report) -> None:
     """The convergence table on the terminal."""
     from rich.console import Console
     from rich.table import Table
 
     table = Table(title=f"rodbreak converge ({report.settings.get('fracture_model')} model)")
-    for name in ("N", "dt (ns)", "edges/lambda", "pieces", "crack times (us)", "kappa_c (1/m)", "C",
-                 "max time change", "ok"):
+    for name in LEVEL_COLUMNS:
         table.add_column(name)
     for row in report.rows:
-        change = row.get("max_time_change")
-        table.add_row(str(row["n_elements"]), f"{row['dt_s'] * 1e9:.0f}", f"{row['edges_per_lambda']:.1f}",
-                      str(row["n_fragments"]), " ".join(f"{t * 1e6:.1f}" for t in row["crack_times_s"]),
-                      f"{row['kappa_c_per_m']:.4g}", "-" if row["C"] is None else f"{row['C']:.3f}",
-                      "-" if change is None else f"{100 * change:.1f} %", str(row.get("ok", "-")))
+        table.add_row(*level_cells(row))
     console = Console()
     console.print(table)
     console.print(report.verdict)
