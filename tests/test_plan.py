@@ -206,3 +206,11 @@ def test_every_protocol_at_its_defaults_fits_in_seconds():
         assert plan.wall_seconds < 60 and plan.memory_bytes < 2 ** 30, plan
     assert plans[0].n_steps == round(2e-3 / plans[0].dt) and plans[0].n_vertices == 407
     assert math.isclose(plans[0].wall_seconds, (plans[0].n_steps + plans[0].companion_steps) * 407 * 85e-9)
+
+
+def test_an_impact_sweep_is_planned_point_by_point_before_the_first(capfd, warm, no_work, tmp_path):
+    out = tmp_path / "impact"
+    code, err, seconds = _refused(capfd, "impact", "--speed", "1e-6m/s,1m/s,2m/s", "--out", out)
+    assert code == 2 and err.count("\n") == 1 and seconds < 0.5, err
+    assert "--speed: point 0 (speed=1e-06): the impact would take 1.17e+12 time steps" in err
+    assert not out.exists()
