@@ -3,6 +3,9 @@
 
 from __future__ import annotations
 
+import errno
+import os
+import shutil
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -13,9 +16,9 @@ import typer
 from ..units import UserError
 from .output import as_list, emit
 from .progress import cascade_options, feedback_for, note_compiling
-from .stopping import saved_on_interrupt
 from .settings import (CONFIG_HELP, JSON_HELP, RUN_SETTINGS, SHAPE_SETTINGS, help_text, load_config,
                        material_from, model_from, option, resolve)
+from .stopping import saved_on_interrupt
 
 Opt = typer.Option
 
@@ -223,10 +226,6 @@ def write_output_file(write: Callable[[Path], object], path: Path, shown: Path) 
     """write(path), then for an .mp4 a check that ffmpeg finished it (io.files.mp4_complete); a full
     disk (in any library's words: io.files.no_space_left) is an OSError ENOSPC naming shown
     (where the file was to go), without the half-closed writers' own complaints."""
-    import errno
-    import os
-    import shutil
-
     from ..io.files import mp4_complete, no_space_left, release_quietly
 
     try:
