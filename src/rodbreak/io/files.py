@@ -12,11 +12,11 @@ import json
 import math
 import os
 import shutil
+import tempfile
 from contextlib import contextmanager
 from pathlib import Path
 from typing import IO, Iterator
 
-import tempfile
 import numpy as np
 
 from ..material import ParameterError
