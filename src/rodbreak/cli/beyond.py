@@ -4,7 +4,6 @@ axially, Gladden et al. 2005)."""
 
 from __future__ import annotations
 
-from contextlib import contextmanager
 from pathlib import Path
 from typing import Optional
 
@@ -13,6 +12,8 @@ import typer
 from ..material import ParameterError, preset
 from ..units import UserError, parse_quantity, parse_range
 from .experiment import check_figure_path
+from .option_names import COMMON_OPTION_NAMES
+from .option_names import named_options as named_settings
 from .output import emit
 from .progress import SweepWatch, feedback_for, note_compiling
 from .settings import CASCADE_SETTINGS, JSON_HELP, help_text
@@ -23,25 +24,13 @@ Opt = typer.Option
 #: --figure of both commands
 FIGURE_HELP = "write the figure to FILE (.png, .pdf or .svg)"
 #: the names rodbreak.release and rodbreak.impact give their settings in messages, and the options that set them
-OPTION_NAMES = {"sigma_c": "--critical-stress", "critical_stress": "--critical-stress", "curvature": "--curvature",
-                "end_distance": "--end-distance", "twist": "--twist", "position": "--position", "mode": "--mode",
-                "min_fragment_length": "--min-fragment-length", "n_elements": "--elements",
-                "fracture_model": "--fracture-model", "duration": "--duration", "drive": "--drive",
-                "speed": "--speed", "imperfection": "--imperfection", "seed": "--seed", "material": "--material"}
+OPTION_NAMES = {**COMMON_OPTION_NAMES, "curvature": "--curvature", "position": "--position", "mode": "--mode",
+                "drive": "--drive", "speed": "--speed", "imperfection": "--imperfection", "seed": "--seed"}
 
 
-@contextmanager
 def named_options():
-    """ParameterErrors of the library whose message starts with a setting's name re-raised as
-    UserErrors naming its option (OPTION_NAMES), as the user typed it."""
-    try:
-        yield
-    except ParameterError as err:
-        text = str(err)
-        name = text.split(" ", 1)[0]
-        if name not in OPTION_NAMES:
-            raise
-        raise UserError(OPTION_NAMES[name] + text[len(name):]) from None
+    """The release's and impact's ParameterErrors naming a setting as UserErrors naming its option."""
+    return named_settings(OPTION_NAMES)
 
 
 def positive_quantity(text: str, kind: str, option: str) -> float:
@@ -93,7 +82,7 @@ def release(
     check_release_options(curvature, end_distance, twist, mode, position)
     settings = dict(
         curvature=None if curvature is None else positive_quantity(curvature, "curvature", "--curvature"),
-        end_distance=None if end_distance is None else parse_quantity(end_distance, "length", "--end-distance"),
+        end_distance=None if end_distance is None else release_end_distance(mat, end_distance),
         twist=0.0 if twist is None else parse_quantity(twist, "angle", "--twist"), mode=mode,
         position=None if position is None else release_position(mat, position),
         min_fragment_length=None if min_fragment_length is None else positive_quantity(
@@ -127,6 +116,14 @@ def check_release_options(curvature, end_distance, twist, mode: str, position) -
     if curvature is not None and twist is not None:
         raise UserError("--twist is the twist of the elastica (--end-distance); a clamped arc (--curvature) is "
                         "not twisted: drop --twist")
+
+
+def release_end_distance(material, text: str) -> float:
+    """--end-distance [m] of the held elastica, in (0, L)."""
+    distance = parse_quantity(text, "length", "--end-distance")
+    if not 0.0 < distance < material.length:
+        raise UserError(f"--end-distance must be in (0, {material.length * 100:g} cm) (the rod length), got {text!r}")
+    return distance
 
 
 def release_position(material, text: str) -> float:
