@@ -214,3 +214,11 @@ def test_an_impact_sweep_is_planned_point_by_point_before_the_first(capfd, warm,
     assert code == 2 and err.count("\n") == 1 and seconds < 0.5, err
     assert "--speed: point 0 (speed=1e-06): the impact would take 1.17e+12 time steps" in err
     assert not out.exists()
+
+
+def test_a_release_cut_is_bounded_before_it_grows(no_work):
+    rod = release.arc(MAT, 10.0, 40)
+    with pytest.raises(rb.ParameterError, match=r"the release would take 1e\+12 time steps"):
+        cascade.release_cut(rod, (rb.Clamped("start"), rb.Clamped("end")), 20, 1e6, 1e-6, 10 ** 9, 0.0)
+    with pytest.raises(rb.ParameterError, match=r"history would take .* \(1e\+08 samples of 41 vertices\)"):
+        cascade.release_cut(rod, (rb.Clamped("start"), rb.Clamped("end")), 20, 1e2, 1e-6, 1, 0.0)

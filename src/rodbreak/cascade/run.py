@@ -20,7 +20,7 @@ from ..fracture import fracture_model as make_fracture_model
 from ..history import History, concatenate
 from ..material import ParameterError, require_nonnegative, require_positive
 from ..resolution import auto_time_step
-from ..resources import COMPANION_HISTORY_BYTES, cascade_plan, check_plan, companion_every
+from ..resources import COMPANION_HISTORY_BYTES, RunPlan, cascade_plan, check_plan, companion_every
 from ..rod import Rod
 from ..strength import check_modulus, check_strength_disorder, joint_segment_lengths, weibull_strengths
 
@@ -461,8 +461,10 @@ def release_cut(rod: Rod, boundary, vertex: int, duration: float, dt: float,
     conditions for duration [s] in steps of dt [s], the crack cutting the section over
     opening_time [s] (0: at once, the paper's rule) as a cascade's first crack does. Returns the
     History (samples every sample_every steps, the final vertex layout) and the final rod."""
-    state = rod.copy()
     n_steps = max(1, int(round(require_positive("duration", duration, "s") / dt)))
+    check_plan(RunPlan("the release", rod.n_vertices, 1, dt, duration, n_steps, n_steps // sample_every + 1,
+                       stress_history=False, opening_time=opening_time))  # bounded before it grows
+    state = rod.copy()
     run = _CascadeRun(state, boundary, np.full(state.n_vertices, np.inf), 0.0, criterion_code("paper"),
                       dt, sample_every, require_nonnegative("opening_time", opening_time, "s"), False)
     run._crack(int(vertex), 0.0)
