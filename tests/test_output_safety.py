@@ -469,3 +469,15 @@ def test_a_large_hdf5_file_is_written_in_place_only_where_the_disk_has_room(tmp_
     assert caught.value.errno == errno.ENOSPC and caught.value.filename == str(tmp_path / "c.vtkhdf")
     assert "MiB to write, 1 MiB free" in caught.value.strerror
     assert names(tmp_path) == ["t.h5"]
+
+
+def test_figures_drawn_into_the_run_folder_are_the_runs_own(capfd, tmp_path, cascade_is):
+    target = tmp_path / "run"
+    code, out, err = rodbreak_cli(capfd, *RUN, "--output", target, "--figure", target / "history.png", "--json")
+    assert code == 0 and err == []
+    assert names(target) == sorted([folders.MARKER, *RUN_NAMES, "history.png", "history_snapshots.png"])
+    assert json.loads(out)["files"][-2:] == [str(target / "history.png"), str(target / "history_snapshots.png")]
+    assert experiment.check_run_output(str(target), False, False, target / "history.png") == target  # a rerun may
+    (target / "notes.png").write_text("")  # the user's own figure: never drawn over
+    with pytest.raises(folders.OutputFolderError, match="already holds notes.png, which rodbreak did not write"):
+        experiment.check_run_output(str(target), False, True, target / "notes.png")

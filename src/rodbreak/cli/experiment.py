@@ -82,8 +82,8 @@ def run(
         raise UserError("--movie writes into the --output folder: give --output DIR as well")
     if force and output is None:
         raise UserError("--force is about the --output folder: give --output DIR as well")
-    folder = check_run_output(output, movie, force)
     check_figure_path(figure)
+    folder = check_run_output(output, movie, force, figure)
     from .. import cascade  # noqa: F401  (its imports, numba's among them, before the clock starts)
 
     written = []  # the run's --output folder, once complete: what Ctrl-C then says is saved
@@ -99,9 +99,9 @@ def run(
             note_relaxed_shape(summary)
             if folder is not None:
                 feedback.stage(f"run: writing {folder}")
-                summary["files"] = write_run_outputs(result, settings, folder, movie, force=force)
+                summary["files"] = write_run_outputs(result, settings, folder, movie, force=force, figure=figure)
                 written.append(folder)
-            if figure is not None:
+            if figure is not None and not figures_inside(figure, folder):
                 feedback.stage(f"run: drawing {figure}")
                 summary["files"] = summary.get("files", []) + write_run_figures(result, figure)
             feedback.finish(f"run done in {time.monotonic() - started:.1f} s")
@@ -176,10 +176,19 @@ def run_output_names(movie: bool) -> tuple[str, ...]:
     return RUN_FILES + (MOVIE_FILES if movie else ())
 
 
-def check_run_output(output: str | None, movie: bool, force: bool) -> Path | None:
+def figures_inside(figure: Path | None, folder: Path | None) -> tuple[str, ...]:
+    """The names of --figure's files (the history, its snapshots) where they go into the --output
+    folder itself: they are then written with the run's files (and are rodbreak's there); else ()."""
+    if figure is None or folder is None or \
+            Path(os.path.realpath(figure)).parent != Path(os.path.realpath(folder)):
+        return ()
+    return Path(figure).name, snapshots_path(figure).name
+
+
+def check_run_output(output: str | None, movie: bool, force: bool, figure: Path | None = None) -> Path | None:
     """The --output folder, or None; UserError or OutputFolderError, before any work, where it may
     not be written (io.folders.check_output_folder: a file, or a folder holding files rodbreak did
-    not write, without --force)."""
+    not write, without --force), the --figure files in it counted as the run's."""
     from ..io.folders import check_output_folder
 
     if output is None:
@@ -187,7 +196,7 @@ def check_run_output(output: str | None, movie: bool, force: bool) -> Path | Non
     if not output.strip():
         raise UserError("--output must name a folder, got ''")
     folder = Path(output)
-    check_output_folder(folder, run_output_names(movie), **_folder_rules(force))
+    check_output_folder(folder, run_output_names(movie) + figures_inside(figure, folder), **_folder_rules(force))
     return folder
 
 
@@ -196,8 +205,10 @@ def _folder_rules(force: bool) -> dict:
     return dict(force=force, option="--output", legacy_names=RUN_FILES + MOVIE_FILES, required=RUN_FILES)
 
 
-def write_run_outputs(result, settings: dict, folder: Path, movie: bool, *, force: bool = False) -> list[str]:
-    """summary.json, trajectory.h5 and a VTK series (and movies) of a cascade into folder; their paths.
+def write_run_outputs(result, settings: dict, folder: Path, movie: bool, *, force: bool = False,
+                      figure: Path | None = None) -> list[str]:
+    """summary.json, trajectory.h5 and a VTK series (and movies, and the --figure files where they
+    go into folder: figures_inside) of a cascade into folder; their paths.
 
     They are written into a partial folder and go into folder only when all are complete
     (io.folders.output_folder: an interrupted or failed run leaves folder as it was, and never
@@ -206,7 +217,8 @@ def write_run_outputs(result, settings: dict, folder: Path, movie: bool, *, forc
     from ..io.folders import output_folder
 
     folder = Path(folder)
-    names = run_output_names(movie)
+    drawn = figures_inside(figure, folder)
+    names = run_output_names(movie) + drawn
     attrs = {f"cli_{key.replace('-', '_')}": value for key, value in settings.items()}
     writers = {"summary.json": lambda path: io.dump_json(result.summary(), path),
                "trajectory.h5": lambda path: io.save_trajectory(result, path, seed=settings.get("seed"),
@@ -216,6 +228,11 @@ def write_run_outputs(result, settings: dict, folder: Path, movie: bool, *, forc
         from ..movie import write_movie
 
         writers.update({name: (lambda path: write_movie(result, path)) for name in MOVIE_FILES})
+    if drawn:
+        from ..plots import plot_cascade_history, plot_cascade_snapshots, save_figure
+
+        writers[drawn[0]] = lambda path: save_figure(plot_cascade_history(result), path)
+        writers[drawn[1]] = lambda path: save_figure(plot_cascade_snapshots(result), path)
     with output_folder(folder, names, **_folder_rules(force)) as work:
         for name in names:
             write_output_file(writers[name], work / name, folder / name)
