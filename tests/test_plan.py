@@ -222,3 +222,5 @@ def test_a_release_cut_is_bounded_before_it_grows(no_work):
         cascade.release_cut(rod, (rb.Clamped("start"), rb.Clamped("end")), 20, 1e6, 1e-6, 10 ** 9, 0.0)
     with pytest.raises(rb.ParameterError, match=r"history would take .* \(1e\+08 samples of 41 vertices\)"):
         cascade.release_cut(rod, (rb.Clamped("start"), rb.Clamped("end")), 20, 1e2, 1e-6, 1, 0.0)
+    with pytest.raises(rb.ParameterError, match=r"duration 1 us is shorter than the crack opening time .* = 3 us"):
+        cascade.release_cut(rod, (rb.Clamped("start"), rb.Clamped("end")), 20, 1e-6, 1e-7, 1, 3e-6)

@@ -265,7 +265,7 @@ def check_times(plan: RunPlan) -> None:
     duration (and the crack speed is below the Rayleigh wave speed)."""
     if plan.opening_time > plan.duration:
         slowest = plan.crack_speed * plan.opening_time / plan.duration   # 2 r / duration
-        if slowest > plan.max_crack_speed:
+        if not (math.isfinite(slowest) and slowest <= plan.max_crack_speed):  # even the fastest crack is too slow
             raise ParameterError(
                 f"{plan.what}'s duration {format_time(plan.duration)} is shorter than the crack opening "
                 f"time 2 r / crack speed = {format_time(plan.opening_time)}, even at the Rayleigh wave speed: "
