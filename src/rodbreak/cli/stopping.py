@@ -6,8 +6,8 @@ as for Ctrl-C, and ends it with exit code 143 (SIGTERM) or 130 (Ctrl-C) and one 
 that keeps finished work declares it: the block that saves it runs inside saved_on_interrupt(say),
 and when it is stopped there, say() tells what is saved (e.g. '3 of 8 points are saved in out:
 rerun the same command to resume'), or None where nothing is yet. Any other stopped command
-says NOTHING_SAVED. (A command may also print its own line and raise SystemExit(130), as
-`rodbreak sweep` does: entry.main then adds nothing.)
+says NOTHING_SAVED. (A command that prints its own line and raises SystemExit(130) gets no
+second line from entry.main, and exit code 143 after SIGTERM.)
 """
 
 from __future__ import annotations
