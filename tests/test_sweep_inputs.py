@@ -343,3 +343,22 @@ def test_a_lambda_the_rod_cannot_break_at_is_refused_before_any_point(capfd, tmp
                                                                        "min_fragment_length": 0.2}):
         with pytest.raises(ParameterError, match=r"min_fragment_length must be at most L / 2 = 0.12 m"):
             rodbreak.protocols.validate_point(point)
+
+
+# --- workers that fit the machine ------------------------------------------------------------
+
+def test_workers_whose_memory_would_not_fit_are_refused_before_any_folder(capfd, tmp_path, monkeypatch):
+    from rodbreak import resources
+    from rodbreak.sweep.runner import WORKER_BYTES, workers_that_fit
+
+    monkeypatch.setattr(resources, "machine_memory", lambda: 8.0 * WORKER_BYTES)   # room for 4 workers
+    config = write_config(tmp_path, '[grid]\nend_distance = ["19cm"]\n' + FAST)
+    line = refused(capfd, tmp_path, "sweep", config, "--out", tmp_path / "out", "--workers", "5")
+    assert "--workers: 5 worker processes would need " in line and "use at most 3" in line   # each: process + point
+    line = refused(capfd, tmp_path, "quench", "--out", tmp_path / "out", "--workers", "5")
+    assert line.startswith("rodbreak: error: --workers: 5 worker processes") and "use at most" in line
+    assert workers_that_fit(None) <= 4 and workers_that_fit(1, 100.0 * WORKER_BYTES) == 1   # one runs here
+    assert workers_that_fit(None, 3.0 * WORKER_BYTES) == 1                                   # the default fits
+    with pytest.raises(ParameterError, match="workers: 5 worker processes"):
+        sweep.run_sweep("sweep_tasks:square", [{"x": 1}], tmp_path / "lib", workers=5)
+    assert not (tmp_path / "lib").exists()

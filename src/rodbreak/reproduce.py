@@ -110,14 +110,19 @@ def require_results(table: pd.DataFrame, have: int, need: int, what: str, folder
 
 
 def checked_points(points: list[dict], where: str) -> list[dict]:
-    """points, each distinct one checked as run_point reads it (sweep.config.validate_points) before
-    any of them runs: ParameterError naming where and the first bad point."""
+    """points, each distinct one checked as run_point reads it (point_bytes) before any runs."""
+    point_bytes(points, where)
+    return points
+
+
+def point_bytes(points: list[dict], where: str) -> float:
+    """The most memory one of the points needs [bytes], each distinct one checked as run_point
+    reads it (sweep.config.validate_points): ParameterError naming where and the first bad point."""
     from .sweep.config import validate_points
 
     varying = [name for name in points[0] if name not in ("index", "seed")
                and len({json.dumps(p.get(name), default=str) for p in points}) > 1]
-    validate_points(points, varying, where, ParameterError)
-    return points
+    return validate_points(points, varying, where, ParameterError)
 
 
 def phase_diagram_points(twists, end_distances, *, min_fragment_length: float = 0.03, samples: int = 1,
@@ -163,6 +168,7 @@ def phase_diagram_experiment(folder, twists, end_distances, *, min_fragment_leng
     points = phase_diagram_points(twists, end_distances, min_fragment_length=min_fragment_length,
                                   samples=samples, strength_disorder=strength_disorder, seed=seed,
                                   material=material, fracture_model=fracture_model)
+    workers = check_where(workers, scheduler, point_bytes(points, "phase diagram"))
     table = run_sweep(TASK, points, folder / "sweep", workers=workers, scheduler=scheduler,
                       progress=progress)
     ok = _ok(table)
@@ -208,8 +214,9 @@ def critical_ellipse_experiment(folder, twists, *, samples: int = 3, sigma_c: fl
                              "sampled rods would yield in pure torsion")
     base = grid_points(protocol=["twist"], material=[material], twist=list(map(float, twists)),
                        min_fragment_length=[float(min_fragment_length)], duration=[2e-4])
-    points = checked_points(ensemble_points(base, samples, seed, {
-        "sigma_c": ("normal", float(sigma_c), float(sigma_c * sigma_c_spread))}), "critical ellipse")
+    points = ensemble_points(base, samples, seed,
+                             {"sigma_c": ("normal", float(sigma_c), float(sigma_c * sigma_c_spread))})
+    workers = check_where(workers, scheduler, point_bytes(points, "critical ellipse"))
     table = run_sweep(TASK, points, folder / "sweep", workers=workers, scheduler=scheduler,
                       progress=progress)
     ok = _ok(table)
@@ -248,6 +255,7 @@ def quench_experiment(folder, speeds, *, samples: int = 2, strength_disorder: fl
     folder = Path(folder)
     points = quench_points(speeds, samples=samples, strength_disorder=strength_disorder, seed=seed,
                            material=material, fracture_model=fracture_model)
+    workers = check_where(workers, scheduler, point_bytes(points, "quench"))
     table = run_sweep(TASK, points, folder / "sweep", workers=workers, scheduler=scheduler,
                       progress=progress)
     ok = _ok(table)

@@ -53,11 +53,11 @@ def sweep(
     Points that failed give exit code 1, the table written: --retry-errors runs just those again.
     Ctrl-C (exit code 130) or SIGTERM (143) keeps the finished points: rerun the same command to resume."""
     from ..sweep import run_sweep
-    from ..sweep.config import sweep_points
+    from ..sweep.config import sweep_plan
 
     folder = output_folder(out)
-    points = sweep_points(load_config(config))
-    check_where_options(workers, scheduler)
+    points, point_bytes = sweep_plan(load_config(config))
+    workers = check_where_options(workers, scheduler, point_bytes)
     with saved_on_stop(folder), feedback_for(ctx, as_json) as feedback:
         note_compiling(feedback, scheduler)
         feedback.watch(SweepWatch(feedback, folder, "sweep"))
@@ -81,14 +81,15 @@ def output_folder(text: str, option: str = "--out") -> Path:
     return Path(text)
 
 
-def check_where_options(workers: int | None, scheduler: str | None) -> None:
-    """--workers (an integer >= 1) and --scheduler (a Dask address that answers), checked before any
-    output or folder (sweep.check_where)."""
+def check_where_options(workers: int | None, scheduler: str | None, point_bytes: float = 0.0) -> int | None:
+    """--workers (an integer >= 1, as many as fit with points of point_bytes each) and --scheduler
+    (a Dask address that answers), checked before any output or folder: the workers to run
+    (sweep.check_where)."""
     from ..sweep import check_where
 
     if workers is not None and workers < 1:
         raise UserError(f"--workers must be an integer >= 1 (1: in this process; default: all cores), got {workers}")
-    check_where(workers, scheduler)
+    return check_where(workers, scheduler, point_bytes, "--workers")
 
 
 def saved_on_stop(out: Path, patterns: Sequence[str] = (".",)) -> AbstractContextManager[None]:
@@ -175,7 +176,7 @@ def phase_diagram(
         ("--twist", "twist", twists), ("--end-distance", "end_distance", end_distances),
         ("--strength-disorder", "strength_disorder", [spread])])
     samples, seed = at_least_one("--samples", samples), seed_option(seed)
-    check_where_options(workers, scheduler)
+    workers = check_where_options(workers, scheduler)
     with saved_on_stop(folder, ("sweep",)), feedback_for(ctx, as_json) as feedback:
         note_compiling(feedback, scheduler)
         feedback.watch(SweepWatch(feedback, folder, "phase diagram", ("sweep",)))
@@ -217,7 +218,7 @@ def quench(
         raise UserError(f"--speeds must hold at least 3 different speeds for the power-law fits, "
                         f"got {len(set(velocities))}: {speeds}")
     samples, seed = at_least_one("--samples", samples), seed_option(seed)
-    check_where_options(workers, scheduler)
+    workers = check_where_options(workers, scheduler)
     with saved_on_stop(folder, ("sweep",)), feedback_for(ctx, as_json) as feedback:
         note_compiling(feedback, scheduler)
         feedback.watch(SweepWatch(feedback, folder, "quench", ("sweep",)))
@@ -261,7 +262,7 @@ def reproduce(
     from ..reproduce import reproduce as run_all
 
     folder = output_folder(out)
-    check_where_options(workers, scheduler)
+    workers = check_where_options(workers, scheduler)
     sweeps = ("*/sweep", "*/*/sweep")
     with saved_on_stop(folder, sweeps), feedback_for(ctx, as_json) as feedback:
         note_compiling(feedback, scheduler)

@@ -14,7 +14,7 @@ import json
 import math
 
 from ..material import ParameterError
-from ..protocols import MATERIAL_KEYS, POINT_KINDS, PROTOCOLS, validate_point
+from ..protocols import MATERIAL_KEYS, POINT_KINDS, PROTOCOLS, point_spec, validate_point
 from ..units import DIMENSIONS, PLAIN_KINDS, UserError, parse_quantity, parse_range, parse_setting, shown
 from .points import check_distribution, check_point_count, ensemble_points, grid_points
 
@@ -176,11 +176,12 @@ def check_count(sizes: dict[str, int], samples: int, ensemble: bool) -> None:
 
 
 def validate_points(points: list[dict], varying: list[str], where: str = "sweep config",
-                    error: type[Exception] = UserError) -> None:
+                    error: type[Exception] = UserError) -> float:
     """protocols.validate_point on each distinct point (ensemble samples may differ only in their
-    seed); error (UserError, or ParameterError for the library) naming where and the first bad point
-    by its index and varying settings."""
-    checked = set()
+    seed): the most memory one of them needs [bytes] (resources.RunPlan.memory_bytes), or error
+    (UserError, or ParameterError for the library) naming where and the first bad point by its
+    index and varying settings."""
+    checked, largest = set(), 0.0
     for point in points:
         signature = json.dumps({k: v for k, v in point.items() if k not in ("index", "sample", "seed")},
                                sort_keys=True, default=str)
@@ -188,13 +189,30 @@ def validate_points(points: list[dict], varying: list[str], where: str = "sweep 
             continue
         checked.add(signature)
         try:
-            validate_point(point)
+            largest = max(largest, point_memory(point))
         except ParameterError as exc:
             raise error(f"{where}: point {point['index']}{describe(point, varying)}: {exc}") from None
+    return largest
+
+
+def point_memory(point: dict) -> float:
+    """The most memory [bytes] the point's run needs (its plan: resources.RunPlan.memory_bytes),
+    after the checks of protocols.validate_point (ParameterError as it raises)."""
+    try:
+        return float(point_spec(point).plan().memory_bytes)
+    except ParameterError:
+        raise
+    except (TypeError, ValueError) as exc:
+        raise ParameterError(f"bad setting: {exc}") from None
 
 
 def sweep_points(config: dict) -> list[dict]:
-    """The points of a sweep config: protocol, [grid] axes (lists or 'a:b:n' ranges), [fixed]
+    """The points of a sweep config (sweep_plan)."""
+    return sweep_plan(config)[0]
+
+
+def sweep_plan(config: dict) -> tuple[list[dict], float]:
+    """(the points of a sweep config, the most memory one of them needs [bytes]): protocol, [grid] axes (lists or 'a:b:n' ranges), [fixed]
     settings, samples per grid point with [distributions] (normal/lognormal/uniform/weibull/fixed) and a seed.
 
     Every point gets its own seed, derived from the config's seed and the point's grid index and
@@ -232,8 +250,7 @@ def sweep_points(config: dict) -> list[dict]:
     if not ensemble:  # one sample per grid point: no sample label
         points = [{k: v for k, v in point.items() if k != "sample"} for point in points]
     varying = [name for name in grid if sizes[name] > 1] + sorted(distributions) + (["sample"] if ensemble else [])
-    validate_points(points, varying)
-    return points
+    return points, validate_points(points, varying)
 
 
 def check_given_once(sections: dict[str, dict]) -> None:

@@ -23,6 +23,10 @@ from .tasks import Record, Task, task_path
 
 log = logging.getLogger("rodbreak.sweep")
 
+#: memory of one local worker process besides its point's own arrays [bytes]: Python, numpy, numba and
+#: the compiled kernels (about 220 MiB peak RSS measured for a default twist point in a fresh process)
+WORKER_BYTES = 256 * 2 ** 20
+
 
 @contextlib.contextmanager
 def _progress(total: int, completed: int, enabled: bool, description: str) -> Iterator[Callable[[str], None]]:
@@ -59,13 +63,39 @@ def _check_options(workers: Any, retries: Any, retry_errors: Any) -> int:
     return int(workers)
 
 
-def check_where(workers: int | None = None, scheduler: Any = None) -> None:
-    """Check where a sweep would run as run_sweep does (workers; a scheduler, its address probed),
-    before any folder is made or point runs: ParameterError or SchedulerError."""
+def check_where(workers: int | None = None, scheduler: Any = None, point_bytes: float = 0.0,
+                name: str | None = None) -> int | None:
+    """Check where a sweep would run as run_sweep does, before any folder is made or point runs:
+    a scheduler (its address probed), or the local workers that fit (workers_that_fit, the workers
+    named name in messages). The workers to run (None with a scheduler); ParameterError or SchedulerError."""
     scheduler = check_scheduler(scheduler)
     if isinstance(scheduler, str):
         probe_scheduler(scheduler, SCHEDULER_TIMEOUT)
-    _check_options(workers, 0, False)
+    if scheduler is not None:
+        return None
+    return workers_that_fit(workers, point_bytes, name)
+
+
+def workers_that_fit(workers: int | None, point_bytes: float = 0.0, name: str | None = None) -> int:
+    """The local workers to run (None: the CPUs available, fewer where their memory would not fit),
+    each a process of WORKER_BYTES running a point that needs point_bytes: ParameterError where the
+    workers given would need more than resources.MEMORY_FRACTION of this machine (one, in this
+    process, always runs: its point's own plan was checked), naming name (default: inside a
+    command its option, resources.option_label)."""
+    from ..resources import MEMORY_FRACTION, current_command, gib, machine_memory, option_label
+
+    count = _check_options(workers, 0, False)
+    each, limit = WORKER_BYTES + float(point_bytes), MEMORY_FRACTION * machine_memory()
+    fit = max(1, int(limit // each))
+    if count == 1 or count <= fit:
+        return count
+    if workers is None:
+        log.info("running %d worker processes, not %d: each may need %s", fit, count, gib(each))
+        return fit
+    name = name or (option_label("workers") if current_command() is not None else None) or "workers"
+    raise ParameterError(f"{name}: {count} worker processes would need {gib(count * each)} of memory (about "
+                         f"{gib(each)} each: the process and its point), more than {MEMORY_FRACTION:.0%} of "
+                         f"this machine's {gib(limit / MEMORY_FRACTION)}: use at most {fit}")
 
 
 def _todo(points: list[dict], results_dir: Path, retry_errors: bool) -> tuple[list[tuple[str, dict]], int]:
@@ -103,7 +133,8 @@ def run_sweep(task: str | Task, points: Iterable[Mapping] | pd.DataFrame, out_di
     if isinstance(scheduler, str):  # fail fast, before out_dir is touched, if nothing listens there
         probe_scheduler(scheduler, SCHEDULER_TIMEOUT)
     points = normalise_points(points)
-    workers = _check_options(workers, retries, retry_errors)
+    _check_options(workers, retries, retry_errors)
+    workers = workers_that_fit(workers) if scheduler is None else int(workers or 1)
     out_dir = Path(out_dir)
     if (out_dir / store.MANIFEST_NAME).exists():  # an unreadable one is refused before anything is written
         store.read_manifest(out_dir)
