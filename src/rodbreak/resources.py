@@ -305,12 +305,13 @@ def check_memory(plan: RunPlan) -> None:
             f"{plan.what} would need {gib(plan.memory_bytes)} of memory "
             f"({'; '.join(text for size, text, _ in parts.values() if size)}), more than "
             f"{MEMORY_FRACTION:.0%} of this machine's {gib(limit / MEMORY_FRACTION)}"
-            + remedy(*knobs, *largest[2], ("lower", "n_elements")))
+            + remedy(*knobs, *largest[2], ("lower", "n_elements"), ("raise", "min_fragment_length")))
 
 
 def check_work(plan: RunPlan) -> None:
     """ParameterError if the run takes more than MAX_STEPS steps or MAX_WALL_SECONDS of expected wall time."""
-    changes = (*plan.knobs, ("raise", "dt"), ("shorten", "duration"), ("lower", "n_elements"))
+    changes = (*plan.knobs, ("raise", "dt"), ("shorten", "duration"), ("lower", "n_elements"),
+               ("raise", "min_fragment_length"))
     if plan.n_steps > MAX_STEPS:
         raise ParameterError(
             f"{plan.what} would take {plan.n_steps:.3g} time steps ({format_time(plan.duration)} in steps of "
