@@ -11,6 +11,7 @@ import typer
 
 from ..material import preset
 from ..units import UserError, parse_quantity
+from .option_names import named_options
 from .output import emit
 from .progress import feedback_for, note_compiling
 from .settings import JSON_HELP, MATERIAL_SETTINGS, help_text
@@ -27,8 +28,9 @@ def calibrate(
     buckling: Optional[Path] = Opt(None, metavar="FILE", help=help_text(
         "CSV of Euler buckling on a scale, columns 'length [cm]' and 'mass [g]' (the reading at "
         "buckling): Young's modulus")),
-    end_conditions: str = Opt("pinned-pinned", metavar="ENDS", help=help_text(
-        "ends of the buckling samples: pinned-pinned, fixed-free, fixed-fixed or fixed-pinned")),
+    end_conditions: Optional[str] = Opt(None, metavar="ENDS", help=help_text(
+        "ends of the buckling samples (with --buckling): pinned-pinned, fixed-free, fixed-fixed or fixed-pinned",
+        "pinned-pinned")),
     pendulum: Optional[Path] = Opt(None, metavar="FILE", help=help_text(
         "CSV of a torsion pendulum, columns 'length [cm]' and one of 'period [s]', 'frequency [Hz]', "
         "'angular_frequency [rad/s]': the shear modulus (needs --inertia)")),
@@ -60,25 +62,32 @@ def calibrate(
     """Material constants from bench data, with propagated uncertainties; trials mapped to kappa_c; Weibull strength statistics."""
     from .. import calibrate as cal
 
-    if strength_length is not None and strengths is None:
-        raise UserError("--strength-length is the length at which the --strengths fit gives its Weibull scale: "
-                        "give --strengths FILE, or drop --strength-length")
+    refuse_unused(("--strength-length", strength_length, "--strengths", strengths),
+                  ("--end-conditions", end_conditions, "--buckling", buckling),
+                  ("--inertia", inertia, "--pendulum or --decay", pendulum or decay),
+                  ("--inertia-error", inertia_error, "--inertia", inertia),
+                  ("--decay-length", decay_length, "--decay", decay))
     base = preset(material)
     rod_length = base.length if length is None else parse_quantity(length, "length", "--length")
-    radius = cal.radius_from_csv(calipers) if calipers else base.radius
+    with file_option("--calipers"):
+        radius = cal.radius_from_csv(calipers) if calipers else base.radius
     r_value = float(radius)
     r_error = radius.stderr if isinstance(radius, cal.Estimate) else 0.0
-    density = cal.density_from_csv(weighing, r_value, r_error) if weighing else base.density
-    youngs = (cal.buckling_from_csv(buckling, r_value, r_error, end_conditions) if buckling
-              else base.youngs_modulus)
+    with file_option("--weighing"):
+        density = cal.density_from_csv(weighing, r_value, r_error) if weighing else base.density
+    with file_option("--buckling"):
+        youngs = (cal.buckling_from_csv(buckling, r_value, r_error, end_conditions or "pinned-pinned") if buckling
+                  else base.youngs_modulus)
     if (pendulum is not None or decay is not None) and inertia is None:
         raise UserError("--inertia is required with --pendulum or --decay (e.g. '2e-6 kg*m^2')")
     i0 = parse_quantity(inertia, "moment_of_inertia", "--inertia") if inertia else None
     i0_err = parse_quantity(inertia_error, "moment_of_inertia", "--inertia-error") if inertia_error else 0.0
-    moduli = ({"shear_modulus": cal.pendulum_from_csv(pendulum, i0, r_value, i0_err, r_error)}
-              if pendulum else {"poisson_ratio": base.poisson_ratio})
-    damping = (decay_damping(decay, decay_length, i0, float(density), r_value) if decay
-               else base.twist_damping)
+    with file_option("--pendulum"):
+        moduli = ({"shear_modulus": cal.pendulum_from_csv(pendulum, i0, r_value, i0_err, r_error)}
+                  if pendulum else {"poisson_ratio": base.poisson_ratio})
+    with file_option("--decay"):
+        damping = (decay_damping(decay, decay_length, i0, float(density), r_value) if decay
+                   else base.twist_damping)
     calibration = cal.calibrate_material(rod_length, radius, density, youngs, twist_damping=damping,
                                          critical_stress=base.critical_stress,
                                          min_fragment_length=base.min_fragment_length, **moduli)
@@ -87,12 +96,14 @@ def calibrate(
                                     "unit": row["unit"]} for name, row in table.iterrows()}}
     if trials:
         note_compiling(feedback_for(ctx, as_json))
-    mapped = cal.import_trials(trials, calibration.material) if trials else None
+    with file_option("--trials"):
+        mapped = cal.import_trials(trials, calibration.material) if trials else None
     if mapped is not None:
         payload["trials"] = mapped.to_dict(orient="records")
     weibull = None
     if strengths:
-        weibull = cal.strengths_from_csv(strengths, strength_reference(strengths, strength_length, rod_length))
+        with file_option("--strengths"):
+            weibull = cal.strengths_from_csv(strengths, strength_reference(strengths, strength_length, rod_length))
         payload["weibull"] = weibull.summary()
     if output:
         payload["files"] = write_calibration(table, mapped, output)
@@ -131,6 +142,19 @@ def strength_reference(strengths: Path, strength_length: str | None, rod_length:
     if not value > 0.0:
         raise UserError(f"--strength-length must be > 0, got {strength_length!r}")
     return value
+
+
+def file_option(option: str):
+    """A bench file's ParameterErrors that name its 'path' (or the end conditions) as UserErrors naming its option."""
+    return named_options({"path": option, "end_conditions": "--end-conditions"})
+
+
+def refuse_unused(*pairs: tuple) -> None:
+    """UserError for the first (option, value, needed option(s), their value) whose option is given
+    without what it acts on (it would be ignored)."""
+    for option, value, needed, needed_value in pairs:
+        if value is not None and needed_value is None:
+            raise UserError(f"{option} acts only with {needed}: give {needed}, or drop {option}")
 
 
 def decay_damping(decay: Path, decay_length: str | None, inertia: float, density: float,
