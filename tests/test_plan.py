@@ -224,3 +224,10 @@ def test_a_release_cut_is_bounded_before_it_grows(no_work):
         cascade.release_cut(rod, (rb.Clamped("start"), rb.Clamped("end")), 20, 1e2, 1e-6, 1, 0.0)
     with pytest.raises(rb.ParameterError, match=r"duration 1 us is shorter than the crack opening time .* = 3 us"):
         cascade.release_cut(rod, (rb.Clamped("start"), rb.Clamped("end")), 20, 1e-6, 1e-7, 1, 3e-6)
+
+
+def test_a_phase_diagram_too_fine_for_the_machine_names_lambda(capfd, warm, no_work, tmp_path):
+    out = tmp_path / "phase"
+    code, err, seconds = _refused(capfd, "phase-diagram", "--out", out, "--min-fragment-length", "0.1mm")
+    assert code == 2 and err.count("\n") == 1 and seconds < 0.5, err
+    assert "20001 vertices" in err and err.rstrip().endswith(": raise --min-fragment-length") and not out.exists()
