@@ -16,7 +16,7 @@ import pytest
 
 import rodbreak.protocols
 import sweep_tasks  # noqa: F401  (tasks the sweeps here run, importable by name)
-from rodbreak import cli, reproduce, sweep
+from rodbreak import reproduce, sweep
 from rodbreak.material import ParameterError
 from rodbreak.sweep import store
 from rodbreak.sweep.config import TAIL, sweep_points
@@ -147,7 +147,8 @@ def test_the_range_checked_is_the_stated_tail_of_each_distribution():
               "fixed": {"min_fragment_length": "3 cm", "strength_disorder": 0.02},
               "distributions": {"sigma_c": ["normal", "19 MPa", "1 MPa"], "radius": ["normal", "0.7 mm", "0.03 mm"]}}
     assert len(sweep_points(readme)) == 30
-    with pytest.raises(UserError, match=r"sweep config: point 2 \(radius=0.000721587, sigma_c=1.86691e\+07, sample=2\): twist must be"):
+    weak = r"sweep config: point 2 \(radius=0.000721587, sigma_c=1.86691e\+07, sample=2\): twist must be"
+    with pytest.raises(UserError, match=weak):
         sweep_points({**readme, "grid": {"twist": ["355deg"]}})      # a draw too weak for 355 deg of twist
 
 

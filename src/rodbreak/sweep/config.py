@@ -212,8 +212,9 @@ def sweep_points(config: dict) -> list[dict]:
 
 
 def sweep_plan(config: dict) -> tuple[list[dict], float]:
-    """(the points of a sweep config, the most memory one of them needs [bytes]): protocol, [grid] axes (lists or 'a:b:n' ranges), [fixed]
-    settings, samples per grid point with [distributions] (normal/lognormal/uniform/weibull/fixed) and a seed.
+    """(the points of a sweep config, the most memory one of them needs [bytes]): protocol, [grid]
+    axes (lists or 'a:b:n' ranges), [fixed] settings, samples per grid point with [distributions]
+    (normal/lognormal/uniform/weibull/fixed) and a seed.
 
     Every point gets its own seed, derived from the config's seed and the point's grid index and
     sample (points.ensemble_points), so that a sweep with disorder gives the same fragments on every
@@ -222,9 +223,9 @@ def sweep_plan(config: dict) -> tuple[list[dict], float]:
     given twice (in two sections, or under two names: critical_stress and sigma_c), the number of
     points (at most sweep.MAX_POINTS, estimated before the grid is built), each distribution's
     parameters (their units: a Weibull modulus and a lognormal's sigma are plain numbers) and its
-    range (check_ranges: mean +- 5 sd of a normal must be valid settings), and every distinct
-    point's settings (protocols.validate_point: the material, the protocol's required settings,
-    ranges); UserError naming the first problem."""
+    range (check_ranges: mean +- 5 sd of a normal must be valid values of the setting), and every
+    distinct point's settings and plan (validate_points: the material, the protocol's required
+    settings, ranges, what its run would take); UserError naming the first problem."""
     config = {str(k).replace("-", "_"): v for k, v in config.items()}
     unknown = sorted(set(config) - set(SWEEP_SECTIONS))
     if unknown:
