@@ -231,3 +231,8 @@ def test_a_phase_diagram_too_fine_for_the_machine_names_lambda(capfd, warm, no_w
     code, err, seconds = _refused(capfd, "phase-diagram", "--out", out, "--min-fragment-length", "0.1mm")
     assert code == 2 and err.count("\n") == 1 and seconds < 0.5, err
     assert "20001 vertices" in err and err.rstrip().endswith(": raise --min-fragment-length") and not out.exists()
+
+
+def test_the_library_impact_sweep_plans_every_speed_first(no_work):
+    with pytest.raises(rb.ParameterError, match=r"the impact would take 1.17e\+12 time steps"):
+        impact.impact_sweep(MAT, [30.0, 20.0, 1e-6], samples=1)

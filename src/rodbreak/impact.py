@@ -246,9 +246,13 @@ def impact_summary(result: CascadeResult) -> dict:
 
 def impact_sweep(material: Material, speeds, samples: int = 3, seed: int = 0, **settings) -> pd.DataFrame:
     """Impact runs at each speed [m/s] (K,) with `samples` seeds each: one row per run
-    (impact_summary's keys and `sample`); settings go to Impact."""
+    (impact_summary's keys and `sample`); settings go to Impact. Every speed's run is planned
+    (Impact.plan, resources.check_plan) before the first starts."""
+    speeds = np.asarray(speeds, dtype=float).ravel()
+    for speed in speeds:
+        check_plan(Impact(material, float(speed), seed=seed, **settings).plan())
     rows = []
-    for speed in np.asarray(speeds, dtype=float).ravel():
+    for speed in speeds:
         for k in range(int(samples)):
             result = Impact(material, float(speed), seed=seed + k, **settings).run()
             rows.append({**impact_summary(result), "sample": k})
