@@ -363,3 +363,19 @@ def test_workers_whose_memory_would_not_fit_are_refused_before_any_folder(capfd,
     with pytest.raises(ParameterError, match="workers: 5 worker processes"):
         sweep.run_sweep("sweep_tasks:square", [{"x": 1}], tmp_path / "lib", workers=5)
     assert not (tmp_path / "lib").exists()
+
+
+def test_a_sweep_begun_without_seeds_is_not_resumed_with_them_and_says_why(capfd, tmp_path):
+    from rodbreak.sweep.points import point_key
+
+    config = write_config(tmp_path, '[grid]\nend_distance = ["19cm"]\n' + FAST)
+    out = tmp_path / "out"
+    unseeded = [{k: v for k, v in p.items() if k != "seed"} for p in sweep_points(
+        {"grid": {"end_distance": ["19cm"]}, "fixed": {"fracture_model": "paper", "n_elements": 50}})]
+    out.mkdir()
+    manifest = {"format": 1, "task": "rodbreak.protocols:run_point", "n_points": 1, "keys": [point_key(unseeded[0])],
+                "points": unseeded}
+    (out / "sweep.json").write_text(json.dumps(manifest))
+    code, _, err = rodbreak_cli(capfd, "sweep", config, "--out", out, "--workers", "1")
+    assert_one_error_line(code, err, "holds a sweep whose points have no seed", "run this sweep in another out_dir")
+    assert json.loads((out / "sweep.json").read_text()) == manifest

@@ -206,6 +206,10 @@ def write_manifest(out_dir: Path, path: str, points: list[dict]) -> None:
         if old.get("task") != path:
             raise SweepError(f"out_dir {out_dir} holds a sweep of task {old.get('task')}, not {path}; use another out_dir")
         missing = set(old["keys"]) - set(keys)
+        if missing and all("seed" in p for p in points) and not any("seed" in p for p in old["points"]):
+            raise SweepError(f"{manifest_file} holds a sweep whose points have no seed (an earlier rodbreak's: "
+                             "their disorder was drawn anew on each run), while every point now has its own; "
+                             "its results are kept there: run this sweep in another out_dir (--out)")
         if missing:
             raise SweepError(f"points differ from {manifest_file}: {len(missing)} of its {len(old['keys'])} points "
                              f"are not among the {len(keys)} given; pass the same points (any order) or a "
