@@ -279,8 +279,8 @@ def check_crack_speed(speed: float, material: Material) -> float:
 
     top = material.rayleigh_wave_speed
     if not 0.0 < speed <= top:
-        raise ParameterError(f"{option_label('crack_speed')} must be in (0, {top:.4g}] m/s (the Rayleigh wave "
-                             f"speed of the material: no crack runs faster), got {speed:.4g} m/s")
+        raise ParameterError(f"{option_label('crack_speed') or 'crack_speed'} must be in (0, {top:.4g}] m/s "
+                             f"(the Rayleigh wave speed of the material: no crack runs faster), got {speed:.4g} m/s")
     return float(speed)
 
 
