@@ -331,3 +331,50 @@ def test_the_readme_convergence_table_is_what_converge_prints():
     text = (ROOT / "README.md").read_text(encoding="utf-8")
     assert tables.replaced(text, tables.generated_block()) == text, (
         "README's convergence table is stale: python benchmarks/readme_tables.py --write")
+
+
+# --- the files of converge --out and calibrate --output -------------------------------------
+
+def test_converge_never_writes_over_a_users_file_and_refuses_before_any_mesh(rodbreak, monkeypatch, tmp_path):
+    from rodbreak import convergence
+
+    def started(*args, **kwargs):
+        raise AssertionError("the meshes ran before the refusal")
+
+    monkeypatch.setattr(convergence, "converge_cascade", started)
+    folder = tmp_path / "conv"
+    folder.mkdir()
+    (folder / "convergence.csv").write_text("my own table\n")
+    refused(quick(rodbreak, "converge", "--out", folder), "--out", "convergence.csv", "did not write")
+    assert (folder / "convergence.csv").read_text() == "my own table\n"
+    afile = tmp_path / "afile"
+    afile.write_text("keep me")
+    refused(quick(rodbreak, "converge", "--out", afile), "--out", "is a file")
+    assert afile.read_text() == "keep me"
+
+
+def test_calibrate_output_keeps_the_users_files(rodbreak, tmp_path):
+    theirs = tmp_path / "theirs"
+    theirs.mkdir()
+    (theirs / "constants.csv").write_text("mine\n")
+    refused(quick(rodbreak, "calibrate", "--output", theirs), "--output", "constants.csv", "did not write")
+    assert (theirs / "constants.csv").read_text() == "mine\n"
+    beside = tmp_path / "beside"
+    beside.mkdir()
+    (beside / "notes.txt").write_text("notes\n")
+    assert rodbreak("calibrate", "--output", beside).returncode == 0
+    assert (beside / "notes.txt").read_text() == "notes\n"
+    assert (beside / "constants.csv").read_text().startswith("constant,value,stderr,")
+    earlier = tmp_path / "earlier"   # an earlier version's folder: no record, rodbreak's header
+    earlier.mkdir()
+    (earlier / "constants.csv").write_text("constant,value,stderr,relative_error,n,unit\n")
+    assert rodbreak("calibrate", "--output", earlier).returncode == 0
+    assert "youngs_modulus" in (earlier / "constants.csv").read_text()
+
+
+def test_calibrate_output_is_checked_before_the_trials_statics(rodbreak, no_statics, tmp_path):
+    trials = csv(tmp_path, "t.csv", "twist [deg],end_distance [cm],fragments\n0,18,3\n")
+    folder = tmp_path / "out"
+    folder.mkdir()
+    (folder / "trials_kappa.csv").write_text("mine\n")
+    refused(quick(rodbreak, "calibrate", "--trials", trials, "--output", folder), "--output", "trials_kappa.csv")

@@ -56,7 +56,8 @@ def calibrate(
     length: Optional[str] = Opt(None, metavar="LENGTH", help=help_text(
         "rod length L of the experiments, e.g. 24cm", MATERIAL_SETTINGS["length"].shown)),
     output: Optional[Path] = Opt(None, metavar="DIR", help=help_text(
-        "folder for constants.csv (and trials_kappa.csv with --trials)")),
+        "folder for constants.csv (and trials_kappa.csv with --trials), beside any other files, which are "
+        "kept; a file of those names that rodbreak did not write is refused")),
     as_json: bool = Opt(False, "--json", metavar="", help=help_text(JSON_HELP)),
 ) -> None:
     """Material constants from bench data, with propagated uncertainties; trials mapped to kappa_c; Weibull strength statistics."""
@@ -67,6 +68,8 @@ def calibrate(
                   ("--inertia", inertia, "--pendulum or --decay", pendulum or decay),
                   ("--inertia-error", inertia_error, "--inertia", inertia),
                   ("--decay-length", decay_length, "--decay", decay))
+    if output is not None:
+        check_calibration_folder(output, trials is not None)
     base = preset(material)
     rod_length = base.length if length is None else parse_quantity(length, "length", "--length")
     with file_option("--calipers"):
@@ -169,13 +172,43 @@ def decay_damping(decay: Path, decay_length: str | None, inertia: float, density
         fit, inertia, density, radius, parse_quantity(decay_length, "length", "--decay-length"))
 
 
-def write_calibration(table, trials, output: Path) -> list[str]:
-    """trials_kappa.csv (if trials) and constants.csv into output; their paths."""
-    from .. import io
+#: the header with which calibrate's constants.csv starts (how a folder of an earlier version, with no record, is known)
+CONSTANTS_HEADER = "constant,value,stderr,"
 
-    output.mkdir(parents=True, exist_ok=True)
-    files = []
-    if trials is not None:
-        files.append(str(io.write_table(trials, output / "trials_kappa.csv")))
-    files.append(str(io.write_table(table.reset_index(names="constant"), output / "constants.csv")))
-    return files
+
+def calibration_files(with_trials: bool) -> tuple[str, ...]:
+    """The files calibrate --output writes."""
+    return ("trials_kappa.csv", "constants.csv") if with_trials else ("constants.csv",)
+
+
+def calibration_folder_rules(output: Path) -> dict:
+    """How --output is checked (io.folders): beside other files, never over one rodbreak did not
+    write; a folder without rodbreak's record is an earlier calibrate's only if its constants.csv
+    starts with CONSTANTS_HEADER."""
+    try:
+        with open(Path(output) / "constants.csv", encoding="utf-8") as fh:
+            ours = fh.readline().startswith(CONSTANTS_HEADER)
+    except (OSError, UnicodeDecodeError):
+        ours = False
+    return dict(force=True, option="--output", required=("constants.csv",),
+                legacy_names=("constants.csv", "trials_kappa.csv") if ours else ())
+
+
+def check_calibration_folder(output: Path, with_trials: bool) -> None:
+    """UserError, before any fit or trial, where --output cannot take the calibration files (io.folders)."""
+    from ..io.folders import check_output_folder
+
+    check_output_folder(output, calibration_files(with_trials), **calibration_folder_rules(output))
+
+
+def write_calibration(table, trials, output: Path) -> list[str]:
+    """trials_kappa.csv (if trials) and constants.csv into output, all or none (io.folders.output_folder); their paths."""
+    from .. import io
+    from ..io.folders import output_folder
+
+    names = calibration_files(trials is not None)
+    with output_folder(output, names, **calibration_folder_rules(output)) as work:
+        if trials is not None:
+            io.write_table(trials, work / "trials_kappa.csv")
+        io.write_table(table.reset_index(names="constant"), work / "constants.csv")
+    return [str(output / name) for name in names]

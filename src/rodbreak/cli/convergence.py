@@ -43,7 +43,8 @@ def converge(
     poisson_ratio: Optional[str] = option(CONVERGE_SETTINGS, "poisson-ratio"),
     twist_damping: Optional[str] = option(CONVERGE_SETTINGS, "twist-damping"),
     out: Optional[Path] = Opt(None, "--out", metavar="DIR", help=help_text(
-        "folder for convergence.csv, convergence.json and convergence.png")),
+        "folder for convergence.csv, convergence.json and convergence.png (beside any other files, which "
+        "are kept; a file of those names that rodbreak did not write is refused)")),
     as_json: bool = Opt(False, "--json", metavar="", help=help_text(JSON_HELP)),
 ) -> None:
     """One experiment at a ladder of meshes: pieces, crack times and positions, kappa_c and C,
@@ -63,6 +64,8 @@ def converge(
         raise UserError(f"{' and '.join(given)} {'apply' if len(given) > 1 else 'applies'} to --fracture-model "
                         "dynamic only; the paper model breaks instantly")
     ladder = parse_levels(settings["levels"])
+    if out is not None:
+        check_convergence_folder(out)
     with named_options(CONVERGE_OPTION_NAMES):
         mat = material_from(settings)
     replay = settings["end-distance"] is not None
@@ -119,19 +122,47 @@ def parse_levels(levels: str | list | None) -> list[int] | None:
     return ladder
 
 
+#: the files `converge --out` writes
+CONVERGENCE_FILES = ("convergence.csv", "convergence.json", "convergence.png")
+#: the keys of every convergence.json rodbreak wrote (how a folder of an earlier version, with no record, is known)
+CONVERGENCE_KEYS = ("converged", "verdict", "levels")
+
+
+def convergence_folder_rules(out: Path) -> dict:
+    """How --out is checked (io.folders): beside other files, never over one rodbreak did not write;
+    a folder without rodbreak's record is an earlier converge's only if its convergence.json is a report."""
+    import json
+
+    try:
+        report = json.loads((Path(out) / "convergence.json").read_text(encoding="utf-8"))
+        ours = isinstance(report, dict) and all(key in report for key in CONVERGENCE_KEYS)
+    except (OSError, ValueError, UnicodeDecodeError):
+        ours = False
+    return dict(force=True, option="--out", required=("convergence.json",),
+                legacy_names=CONVERGENCE_FILES if ours else ())
+
+
+def check_convergence_folder(out: Path) -> None:
+    """UserError, before any mesh runs, where --out cannot take the convergence files (io.folders)."""
+    from ..io.folders import check_output_folder
+
+    check_output_folder(out, CONVERGENCE_FILES, **convergence_folder_rules(out))
+
+
 def write_convergence(report, payload: dict, out: Path) -> list[str]:
-    """convergence.csv, convergence.json (payload) and convergence.png into out; their paths."""
+    """convergence.csv, convergence.json (payload) and convergence.png into out, all or none
+    (io.folders.output_folder); their paths."""
     from .. import io
     from ..convergence import plot_convergence
+    from ..io.folders import output_folder
     from ..plots import save_figure
 
-    out.mkdir(parents=True, exist_ok=True)
-    table = out / "convergence.csv"
-    with io.atomic_write(table, "w") as fh:
-        report.table().to_csv(fh, index=False)
-    report_path = io.dump_json(payload, out / "convergence.json")
-    figure = as_list(save_figure(plot_convergence(report), out / "convergence.png"))
-    return [str(table), str(report_path)] + [str(p) for p in figure]
+    with output_folder(out, CONVERGENCE_FILES, **convergence_folder_rules(out)) as work:
+        with io.atomic_write(work / "convergence.csv", "w") as fh:
+            report.table().to_csv(fh, index=False)
+        io.dump_json(payload, work / "convergence.json")
+        figures = as_list(save_figure(plot_convergence(report), work / "convergence.png"))
+    return [str(out / name) for name in CONVERGENCE_FILES[:2]] + [str(out / Path(p).name) for p in figures]
 
 
 #: the columns of the printed convergence table (level_cells), also the README's
