@@ -278,23 +278,40 @@ def test_bad_end_conditions_are_named(rodbreak, tmp_path):
 
 # --- converge -------------------------------------------------------------------------------
 
+@pytest.fixture
+def no_meshes(monkeypatch):
+    """converge's ladder fails the test if it starts."""
+    from rodbreak import convergence
+
+    def started(*args, **kwargs):
+        raise AssertionError("the meshes ran before the refusal")
+
+    monkeypatch.setattr(convergence, "converge_cascade", started)
+
+
+@pytest.mark.parametrize("args, names", [
+    (("--end-distance", "18cm", "--critical-stress", "19MPa"), ("--end-distance", "--critical-stress", "not both")),
+    (("--fracture-model", "paper", "--crack-speed", "400m/s"), ("--crack-speed applies to --fracture-model dynamic",)),
+    (("--fracture-model", "paper", "--crack-speed", "400m/s", "--incubation-time", "5us"),
+     ("--crack-speed and --incubation-time apply to",)),
+])
+def test_converge_refuses_what_it_would_ignore(rodbreak, no_meshes, args, names):
+    refused(quick(rodbreak, "converge", *args), *names)
+
+
 @pytest.mark.parametrize("args, names, absent", [
-    (("--end-distance", "18cm", "--critical-stress", "19MPa"), ("--end-distance", "--critical-stress", "not both"),
-     ()),
     (("--duration", "1e6s"), ("--duration",), ("--sample-interval",)),
-    (("--fracture-model", "paper", "--crack-speed", "400m/s"), ("--crack-speed applies to --fracture-model dynamic",),
-     ("crack_speed",)),
     (("--end-distance", "30cm"), ("--end-distance must be in", "0.24 m"), ("end_distance",)),
     (("--min-fragment-length", "30cm"), ("--min-fragment-length must be in",), ("min_fragment_length",)),
     (("--criterion", "tresca"), ("--criterion must be one of",), ()),
     (("--youngs-modulus", "-1GPa"), ("--youngs-modulus must be > 0",), ("youngs_modulus",)),
 ])
-def test_converge_refuses_what_it_would_ignore_or_cannot_hold(rodbreak, args, names, absent):
+def test_converge_names_its_own_options(rodbreak, args, names, absent):
     line = refused(quick(rodbreak, "converge", *args), *names)
     assert not any(name in line for name in absent)
 
 
-def test_converge_refuses_replay_and_predict_from_a_config_too(rodbreak, tmp_path):
+def test_converge_refuses_replay_and_predict_from_a_config_too(rodbreak, no_meshes, tmp_path):
     config = csv(tmp_path, "c.toml", 'critical-stress = "19 MPa"\n')
     refused(quick(rodbreak, "converge", "--config", config, "--end-distance", "18cm"), "not both")
 
@@ -335,13 +352,7 @@ def test_the_readme_convergence_table_is_what_converge_prints():
 
 # --- the files of converge --out and calibrate --output -------------------------------------
 
-def test_converge_never_writes_over_a_users_file_and_refuses_before_any_mesh(rodbreak, monkeypatch, tmp_path):
-    from rodbreak import convergence
-
-    def started(*args, **kwargs):
-        raise AssertionError("the meshes ran before the refusal")
-
-    monkeypatch.setattr(convergence, "converge_cascade", started)
+def test_converge_never_writes_over_a_users_file_and_refuses_before_any_mesh(rodbreak, no_meshes, tmp_path):
     folder = tmp_path / "conv"
     folder.mkdir()
     (folder / "convergence.csv").write_text("my own table\n")
