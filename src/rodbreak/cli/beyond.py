@@ -153,8 +153,8 @@ def release_elements(text: str) -> int | str:
 def impact(
     ctx: typer.Context,
     speed: str = Opt("30m/s", metavar="SPEEDS", help=help_text(
-        "impact speed V, or several (a comma list or 'start:stop:count') for the fragment-length "
-        "exponent, e.g. 10m/s,20m/s,40m/s")),
+        "impact speed V, or several, at least 3 different (a comma list or 'start:stop:count'), for the "
+        "fragment-length exponent, e.g. 10m/s,20m/s,40m/s")),
     out: Optional[Path] = Opt(None, "--out", metavar="DIR", help=help_text(
         "output folder of a sweep over several speeds (" + OUT_HELP + ")", "none: one speed, nothing written")),
     samples: int = Opt(1, metavar="N", help=help_text("runs (seeds of the straightness error) per speed")),
