@@ -39,6 +39,7 @@ __all__ = [
     "decay_from_csv", "density_from_csv", "density_from_weighing", "effective_length_factor",
     "fit_damped_oscillation", "import_trials", "measured", "named_source", "new_source", "parse_header",
     "pendulum_from_csv", "poisson_ratio_from_moduli", "propagate", "radius_from_csv", "radius_from_diameters",
-    "read_bench_table", "read_strengths", "read_trials", "shear_modulus_from_pendulum", "strengths_from_csv", "to_si", "twist_damping_from_pendulum",
+    "read_bench_table", "read_strengths", "read_trials", "shear_modulus_from_pendulum", "strengths_from_csv",
+    "to_si", "twist_damping_from_pendulum",
     "twist_damping_from_rod_mode", "youngs_modulus_from_buckling",
 ]

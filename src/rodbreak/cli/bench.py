@@ -202,7 +202,8 @@ def check_calibration_folder(output: Path, with_trials: bool) -> None:
 
 
 def write_calibration(table, trials, output: Path) -> list[str]:
-    """trials_kappa.csv (if trials) and constants.csv into output, all or none (io.folders.output_folder); their paths."""
+    """trials_kappa.csv (if trials) and constants.csv into output, all or none (io.folders.output_folder);
+    their paths."""
     from .. import io
     from ..io.folders import output_folder
 
