@@ -79,6 +79,19 @@ def test_a_freed_hinged_end_has_no_similarity_overshoot(rodbreak):
     assert summary["overshoot"] is None and summary["similarity_error"] is None
     assert "no bending moment" in summary["overshoot_note"] and "uniformly curved" in summary["overshoot_note"]
     assert summary["initial_curvature_per_m"] < 0.1 * 13.77   # kappa at the hinge << kappa_max 13.77 1/m
+    # the default sigma_c is the held peak, at the middle, not at the freed end: a second fracture says little
+    assert "held peak stress" in summary["sigma_c_note"] and "s = 12 cm" in summary["sigma_c_note"]
+    given = json.loads(rodbreak("release", "--end-distance", "18cm", "--mode", "end", "--elements", "40",
+                                "--critical-stress", "19MPa", "--json").stdout)
+    assert given["sigma_c_note"] is None and given["sigma_c_pa"] == 19e6
+
+
+def test_the_held_peak_note_only_where_the_rod_is_not_freed_at_its_peak():
+    s = np.linspace(0.0, 0.24, 7)
+    stress = np.array([0.0, 5.0, 9.0, 10.0, 9.0, 5.0, 0.0])
+    assert rel.held_peak_note(stress, s, 3) is None                          # a cut at the peak
+    assert rel.held_peak_note(np.full(7, 10.0), s, 5) is None                # an arc: held at its peak everywhere
+    assert "s = 12 cm" in rel.held_peak_note(stress, s, 5)                   # freed where it is at half the peak
 
 
 def test_the_similarity_check_passes_a_uniform_arc_and_the_elastica_middle_only():

@@ -86,6 +86,7 @@ class ReleaseResult:
     min_fragment_length: float
     second_fracture: SecondFracture | None
     overshoot_note: str | None = None
+    sigma_c_note: str | None = None
 
     def max_curvature_ratio(self, exclusion: float = 0.0, until: float | None = None) -> float:
         """Max curvature at least `exclusion` [m] from the release point and the rod ends, up to
@@ -121,6 +122,7 @@ class ReleaseResult:
                 "overshoot_time_s": self.overshoot_time,
                 "overshoot_distance_m": self.overshoot_distance,
                 "similarity_error": self.similarity_error, "sigma_c_pa": self.sigma_c,
+                "sigma_c_note": self.sigma_c_note,
                 "min_fragment_length_m": self.min_fragment_length,
                 "second_fracture": None if second is None else {
                     "time_s": second.time, "position_m": second.position,
@@ -183,8 +185,11 @@ class Release:
         if not 0.0 < position <= length:
             raise ParameterError(f"position must be in (0, L = {length:g} m], got {position!r}")
         mode = "end" if self.mode == "end" or position >= length * (1 - 1e-12) else "cut"
+        if self.sigma_c is not None:
+            require_positive("sigma_c", self.sigma_c, "Pa")
         check_plan(self.plan())
-        rod, held, peak_stress = self._held_shape(res.n_elements)
+        rod, held, held_stress = self._held_shape(res.n_elements)
+        peak_stress = float(np.max(held_stress))
         before = rod.curvature()
         s = rod.arc_length
         if mode == "end":
@@ -199,11 +204,11 @@ class Release:
         dynamics = DynamicsResult(**vars(history), final=final, dt=res.dt,
                                   n_steps=int(round(duration / res.dt)))
         window = (window[0], min(window[1], float(dynamics.times[-1])))
-        sigma_c = (peak_stress if self.sigma_c is None
-                   else require_positive("sigma_c", self.sigma_c, "Pa"))
+        sigma_c = peak_stress if self.sigma_c is None else float(self.sigma_c)
         result = ReleaseResult(dynamics, position, float(before[vertex]), mode, free_length, window,
                                math.nan, math.nan, math.nan, math.nan, sigma_c, lam, None,
-                               similarity_note(before, s, vertex, WINDOW_MAX_FRACTION * free_length))
+                               similarity_note(before, s, vertex, WINDOW_MAX_FRACTION * free_length),
+                               None if self.sigma_c is not None else held_peak_note(held_stress, s, vertex))
         _measure(result, self.criterion)
         return result
 
@@ -245,8 +250,8 @@ class Release:
             return self.material.min_fragment_length
         return DEFAULT_MIN_FRAGMENT_LENGTH
 
-    def _held_shape(self, n_elements: int) -> tuple[Rod, tuple, float]:
-        """(rod, its holding boundary conditions, peak stress [Pa]) before the release."""
+    def _held_shape(self, n_elements: int) -> tuple[Rod, tuple, np.ndarray]:
+        """(rod, its holding boundary conditions, the stress at its vertices (M,) [Pa]) before the release."""
         from .dynamics import twist_density
 
         if self.curvature is not None:
@@ -257,8 +262,7 @@ class Release:
 
             eq = loaded_equilibrium(self.material, self.end_distance, self.twist, n_elements=n_elements)
             rod, held = eq.rod, eq.boundary
-        stress = stress_profile(rod.curvature(), twist_density(rod, held), self.material, self.criterion)
-        return rod, held, float(np.max(stress))
+        return rod, held, stress_profile(rod.curvature(), twist_density(rod, held), self.material, self.criterion)
 
 
 def arc(material: Material, curvature: float, n_elements: int) -> Rod:
@@ -291,6 +295,19 @@ def similarity_note(curvature: np.ndarray, arc_length: np.ndarray, vertex: int, 
             f"held curvature within {reach * 100:.3g} cm of the freed point differs from its value there "
             f"(kappa0 = {kappa0:.3g} 1/m) by up to {100 * spread:.3g} % (at most "
             f"{100 * SIMILARITY_UNIFORMITY:g} %){why}")
+
+
+def held_peak_note(stress: np.ndarray, arc_length: np.ndarray, vertex: int) -> str | None:
+    """Why a second fracture under the default sigma_c (the held peak stress, of stress (M,) [Pa])
+    says little where the rod is not freed at its peak (below it by more than SIMILARITY_UNIFORMITY
+    at the freed vertex): the rod is held at its strength elsewhere, so any rise there breaks it. None otherwise."""
+    peak = int(np.argmax(stress))
+    if stress[vertex] >= (1.0 - SIMILARITY_UNIFORMITY) * stress[peak]:
+        return None
+    return (f"sigma_c defaults to the held peak stress {stress[peak] / 1e6:.4g} MPa, reached at s = "
+            f"{arc_length[peak] * 100:.3g} cm, not at the freed point ({stress[vertex] / 1e6:.3g} MPa there): the "
+            "rod is held at its strength there and breaks at any rise of its stress; give the strength of a "
+            "rod that held (--critical-stress)")
 
 
 def _no_window_note(result: ReleaseResult) -> str:
