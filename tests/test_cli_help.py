@@ -9,6 +9,7 @@ cold numba cache is detected; `run --figure` writes a readable image.
 import io
 import json
 import os
+import time
 from dataclasses import dataclass
 
 import pytest
@@ -291,10 +292,24 @@ def test_cold_kernel_cache_is_detected(tmp_path, rodbreak, monkeypatch):
 
 def test_cold_cache_says_kernels_are_compiling(rodbreak, monkeypatch):
     monkeypatch.setattr(progress, "kernels_cached", lambda: False)
+    refused = rodbreak(*FAST_RUN, "--dt", "1e-15s")  # refused in milliseconds: no compile note
+    assert refused.returncode == 2 and len(refused.stderr.strip().splitlines()) == 1, refused.stderr
+    monkeypatch.setattr(progress, "COMPILING_DELAY", 0.0)  # FAST_RUN is over before the usual delay
     out = rodbreak(*FAST_RUN)
     assert out.returncode == 0 and f"rodbreak: {progress.COMPILING}" in out.stderr.splitlines()
     quiet = rodbreak(*FAST_RUN, "-q")
     assert progress.COMPILING not in quiet.stderr and quiet.stdout == out.stdout
+
+
+def test_a_delayed_line_shows_only_while_the_command_still_runs(monkeypatch):
+    monkeypatch.setattr(progress, "POLL_INTERVAL", 0.01)
+    lines = []
+    monkeypatch.setattr(progress.Feedback, "_write", lambda self, text, elapsed=False: lines.append(text))
+    with progress.Feedback(terminal=False) as feedback:
+        feedback.line_after(0.05, "late")
+        feedback.line_after(60.0, "never")
+        time.sleep(0.2)
+    assert lines == ["late"]
 
 
 # --- run --figure ---------------------------------------------------------------------------

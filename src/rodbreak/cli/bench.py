@@ -97,9 +97,9 @@ def calibrate(
     table = calibration.table()
     payload = {"constants": {name: {"value": float(row["value"]), "stderr": float(row["stderr"]),
                                     "unit": row["unit"]} for name, row in table.iterrows()}}
-    if trials:
-        note_compiling(feedback_for(ctx, as_json))
-    with file_option("--trials"):
+    with feedback_for(ctx, as_json) as feedback, file_option("--trials"):
+        if trials:
+            note_compiling(feedback)
         mapped = cal.import_trials(trials, calibration.material) if trials else None
     if mapped is not None:
         payload["trials"] = mapped.to_dict(orient="records")

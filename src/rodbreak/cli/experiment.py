@@ -289,9 +289,10 @@ def shape(
         raise UserError("--end-distance is required (e.g. '18cm')")
     mat = material_from(settings)
     n = shape_elements(mat, settings["elements"])
-    note_compiling(feedback_for(ctx, as_json))
-    eq = equilibrium(mat, settings["end-distance"], settings["twist"], n_elements=n,
-                     criterion=settings["criterion"])
+    with feedback_for(ctx, as_json) as feedback:
+        note_compiling(feedback)
+        eq = equilibrium(mat, settings["end-distance"], settings["twist"], n_elements=n,
+                         criterion=settings["criterion"])
     payload = shape_summary(eq, n, mat.critical_stress)
     if payload["above_critical_stress"]:
         typer.echo(f"rodbreak: note: the peak stress {eq.peak_stress:.4g} Pa is above sigma_c = "

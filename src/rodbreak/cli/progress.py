@@ -33,6 +33,9 @@ POLL_INTERVAL = 0.5
 RUN_DELAY = 1.0
 #: the line shown when the kernels are not in numba's cache yet
 COMPILING = "compiling kernels (first run only, ~10 s)"
+#: seconds a command with a cold cache runs before COMPILING is shown: a refusal before any work
+#: (milliseconds) stays one line
+COMPILING_DELAY = 1.0
 #: the compiled kernels a run calls from Python (the others are compiled with them)
 KERNEL_ENTRY_POINTS = ("integrate", "internal_forces", "joint_measures", "update_frames", "assemble_hessian")
 
@@ -95,6 +98,7 @@ class Feedback:
         self._last_line = self.start
         self._bar = None
         self._bar_ids: dict[str, int] = {}
+        self._pending: list[tuple[float, str]] = []  # (time [s] on clock, text) of lines due later
 
     # -- the command's side --------------------------------------------------------------------
 
@@ -124,10 +128,20 @@ class Feedback:
             self._watchers.append(watcher)
 
     def line(self, text: str) -> None:
-        """One line now, whatever the delay (e.g. COMPILING)."""
+        """One line now, whatever the delay."""
         if self.enabled:
             with self._lock:
                 self._write(text)
+
+    def line_after(self, seconds: float, text: str) -> None:
+        """One line once the command has run seconds [s] from now (none if it ends before; needs
+        the ticker: use the Feedback in a `with` block)."""
+        if self.enabled:
+            with self._lock:
+                if seconds <= 0.0:
+                    self._write(text)
+                else:
+                    self._pending.append((self.clock() + seconds, text))
 
     def stage(self, text: str | None) -> None:
         """What the command does now (None: nothing beyond its tasks)."""
@@ -160,6 +174,10 @@ class Feedback:
         while not self._stop.wait(POLL_INTERVAL):
             with self._lock:
                 now = self.clock()
+                due = [text for when, text in self._pending if when <= now]
+                self._pending = [(when, text) for when, text in self._pending if when > now]
+                for text in due:
+                    self._write(text)
                 if not self._shown and now - self.start >= self.delay:
                     self._shown = True
                     self._show_stage()
@@ -251,10 +269,11 @@ def feedback_for(ctx, as_json: bool = False, delayed: bool = False) -> Feedback:
 
 
 def note_compiling(feedback: Feedback, scheduler=None) -> None:
-    """Say so when the first run will compile the kernels (a cold numba cache); not for points
+    """Say so, once the command has run COMPILING_DELAY seconds, when the first run compiles the
+    kernels (a cold numba cache), so that a refusal before any work stays one line; not for points
     run on a Dask scheduler, whose workers have caches of their own."""
     if feedback.enabled and scheduler is None and not kernels_cached():
-        feedback.line(COMPILING)
+        feedback.line_after(COMPILING_DELAY, COMPILING)
 
 
 def cascade_options(feedback: Feedback) -> dict:
