@@ -174,6 +174,8 @@ def test_impact_on_a_coarse_mesh_warns_as_run_does(rodbreak):
     (("--speed", "30m/s", "--samples", "3", "--out", "{tmp}/impact"), ("--speed", "got 1", "--samples")),
     (("--speed", "30m/s,40m/s,2km/s", "--out", "{tmp}/impact"), ("--speed", "159.2")),
     (("--speed", "30m/s,40m/s,50m/s", "--out", "{tmp}/impact", "--workers", "0"), ("--workers", ">= 1")),
+    (("--speed", "30m/s,40m/s,50m/s", "--out", "{tmp}/impact", "--workers", "100000"), ("--workers", "at most")),
+    (("--speed", "30m/s,40m/s,50m/s", "--out", " "), ("--out must name a folder",)),
     (("--speed", "30m/s,40m/s,50m/s", "--drive", "sideways", "--out", "{tmp}/impact"), ("--drive", "struck")),
     (("--speed", "30m/s,40m/s,50m/s", "--fracture-model", "x", "--out", "{tmp}/impact"), ("--fracture-model",)),
     (("--min-fragment-length", "30cm",), ("--min-fragment-length", "(0, 24 cm)")),

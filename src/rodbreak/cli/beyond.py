@@ -155,7 +155,7 @@ def impact(
     speed: str = Opt("30m/s", metavar="SPEEDS", help=help_text(
         "impact speed V, or several, at least 3 different (a comma list or 'start:stop:count'), for the "
         "fragment-length exponent, e.g. 10m/s,20m/s,40m/s")),
-    out: Optional[Path] = Opt(None, "--out", metavar="DIR", help=help_text(
+    out: Optional[str] = Opt(None, "--out", metavar="DIR", help=help_text(
         "output folder of a sweep over several speeds (" + OUT_HELP + ")", "none: one speed, nothing written")),
     samples: int = Opt(1, metavar="N", help=help_text("runs (seeds of the straightness error) per speed")),
     drive: str = Opt("struck", metavar="DRIVE", help=help_text(
@@ -198,8 +198,8 @@ def impact(
         refuse_sweep_options(out=out, workers=workers, scheduler=scheduler)
         summary = _one_impact(ctx, float(speeds[0]), seed, settings, figure, as_json)
     else:
-        check_impact_sweep(preset(material), speeds, out, workers)
-        summary = _impact_sweep(ctx, speeds, samples, seed, settings, out, workers, scheduler, figure, as_json)
+        folder = check_impact_sweep(preset(material), speeds, out, workers)
+        summary = _impact_sweep(ctx, speeds, samples, seed, settings, folder, workers, scheduler, figure, as_json)
     emit(summary, as_json, "rodbreak impact")
 
 
@@ -240,11 +240,11 @@ def refuse_sweep_options(**given) -> None:
                             f"sample run here and write nothing: drop --{name}, or give several speeds")
 
 
-def check_impact_sweep(material, speeds, out: Path | None, workers: int | None) -> None:
-    """UserError, before any run, where a sweep of speeds [m/s] cannot give its exponent fit, has a
-    speed out of range or no folder."""
+def check_impact_sweep(material, speeds, out: str | None, workers: int | None) -> Path:
+    """The sweep's folder; UserError, before any run, where a sweep of speeds [m/s] cannot give its
+    exponent fit, has a speed out of range or no (or an empty) --out."""
     from ..impact import impact_speed
-    from .studies import at_least_one
+    from .studies import at_least_one, output_folder
 
     for value in speeds:
         try:
@@ -260,6 +260,7 @@ def check_impact_sweep(material, speeds, out: Path | None, workers: int | None) 
         raise UserError("--out must be given for several speeds or samples (the sweep's folder, resumable)")
     if workers is not None:
         at_least_one("--workers", workers)
+    return output_folder(out)
 
 
 def _one_impact(ctx, speed: float, seed: int, settings: dict, figure, as_json: bool) -> dict:
@@ -285,11 +286,14 @@ def _impact_sweep(ctx, speeds, samples: int, seed: int, settings: dict, out: Pat
     """Impact runs over speeds x samples as a resumable sweep in out, the exponent fit and its figure."""
     from ..io import write_table
     from ..reproduce import checked_points
+    from ..reproduce import point_bytes
     from ..sweep import ensemble_points, run_sweep
     from .stopping import saved_on_interrupt, sweeps_saved
+    from .studies import check_where_options
 
     base = [{"protocol": "impact", "speed": float(v), **settings} for v in speeds]
     points = checked_points(ensemble_points(base, samples, seed), "--speed")  # every point's plan first
+    workers = check_where_options(workers, scheduler, point_bytes(points, "--speed"))
     with saved_on_interrupt(sweeps_saved(out)), feedback_for(ctx, as_json) as feedback:  # finished points kept
         note_compiling(feedback, scheduler)
         feedback.watch(SweepWatch(feedback, out, "impact"))
