@@ -228,16 +228,11 @@ def point_spec(params: dict) -> PointSpec:
 def _cascade_options(params: dict) -> dict:
     """run_cascade's options among params (CASCADE_KEYS and seed, taken out of params), checked."""
     from .cascade import check_seed
-    from .strength import check_modulus
 
     options = {k: params.pop(k) for k in CASCADE_KEYS if k in params}
     require_positive("duration", options.get("duration", 2e-3), "s")
-    for name in ("strength_disorder", "shape_disorder"):
-        require_nonnegative(name, options.get(name, 0.0))
-    if options.get("weibull_modulus") is not None:
-        check_modulus(options["weibull_modulus"])
-        if options.get("strength_disorder", 0.0) > 0.0:
-            raise ParameterError("give strength_disorder or weibull_modulus, not both")
+    require_nonnegative("shape_disorder", options.get("shape_disorder", 0.0))
+    check_strength_options(options.get("strength_disorder", 0.0), options.get("weibull_modulus"))
     if not isinstance(options.get("freeze_fragments", True), (bool, np.bool_)):
         raise ParameterError(f"freeze_fragments must be true or false, got {options['freeze_fragments']!r}")
     seed = params.pop("seed", None)
