@@ -383,7 +383,8 @@ def test_calibrate_output_keeps_the_users_files(rodbreak, tmp_path):
     theirs = tmp_path / "theirs"
     theirs.mkdir()
     (theirs / "constants.csv").write_text("mine\n")
-    refused(quick(rodbreak, "calibrate", "--output", theirs), "--output", "constants.csv", "did not write")
+    line = refused(quick(rodbreak, "calibrate", "--output", theirs), "--output", "constants.csv", "did not write")
+    assert "--force" not in line   # calibrate has no --force: the message offers none
     assert (theirs / "constants.csv").read_text() == "mine\n"
     beside = tmp_path / "beside"
     beside.mkdir()

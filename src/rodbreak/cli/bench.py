@@ -190,7 +190,7 @@ def calibration_folder_rules(output: Path) -> dict:
             ours = fh.readline().startswith(CONSTANTS_HEADER)
     except (OSError, UnicodeDecodeError):
         ours = False
-    return dict(force=True, option="--output", required=("constants.csv",),
+    return dict(force=True, force_flag=None, option="--output", required=("constants.csv",),
                 legacy_names=("constants.csv", "trials_kappa.csv") if ours else ())
 
 

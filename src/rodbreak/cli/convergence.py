@@ -138,7 +138,7 @@ def convergence_folder_rules(out: Path) -> dict:
         ours = isinstance(report, dict) and all(key in report for key in CONVERGENCE_KEYS)
     except (OSError, ValueError, UnicodeDecodeError):
         ours = False
-    return dict(force=True, option="--out", required=("convergence.json",),
+    return dict(force=True, force_flag=None, option="--out", required=("convergence.json",),
                 legacy_names=CONVERGENCE_FILES if ours else ())
 
 

@@ -122,11 +122,13 @@ def _nearest_existing(path: Path) -> Path:
 
 
 def check_output_folder(folder: Path, names: Sequence[str], *, force: bool = False, option: str = "folder",
-                        legacy_names: Iterable[str] = (), required: Iterable[str] = ()) -> FolderContents | None:
+                        legacy_names: Iterable[str] = (), required: Iterable[str] = (),
+                        force_flag: str | None = "--force") -> FolderContents | None:
     """OutputFolderError (naming option) unless names may be written into folder: a new folder
     (its parent creatable and writable), an empty one, or one whose files are all rodbreak's
     (folder_contents); one holding other entries only with force, and never one holding a file
-    rodbreak did not write under one of names. Touches nothing. The contents of an existing folder, else None."""
+    rodbreak did not write under one of names (force_flag: the command's option that gives force,
+    None where it always writes beside other files). Touches nothing. The contents of an existing folder, else None."""
     folder = Path(folder)
     shown = str(folder)
     if folder.is_symlink() and not folder.exists():
@@ -147,11 +149,13 @@ def check_output_folder(folder: Path, names: Sequence[str], *, force: bool = Fal
     clash = [name for name in contents.foreign if name in set(names) | {MARKER}]
     if clash:
         raise OutputFolderError(f"{option} {shown} already holds {_named(clash)}, which rodbreak did not write "
-                                "(or whose record is unreadable): it is never replaced, even with --force; "
+                                f"(or whose record is unreadable): it is never replaced"
+                                f"{', even with ' + force_flag if force_flag else ''}; "
                                 "move it away or give a new or empty folder")
     if contents.foreign and not force:
+        remedy = f", or add {force_flag} to write beside them (they are kept)" if force_flag else ""
         raise OutputFolderError(f"{option} {shown} holds files rodbreak did not write ({_named(contents.foreign)}): "
-                                "give a new or empty folder, or add --force to write beside them (they are kept)")
+                                f"give a new or empty folder{remedy}")
     return contents
 
 
@@ -256,13 +260,14 @@ def _commit_into(work: Path, folder: Path, names: Sequence[str], ours: Sequence[
 
 @contextlib.contextmanager
 def output_folder(folder: Path, names: Sequence[str], *, force: bool = False, option: str = "folder",
-                  legacy_names: Iterable[str] = (), required: Iterable[str] = ()) -> Iterator[Path]:
+                  legacy_names: Iterable[str] = (), required: Iterable[str] = (),
+                  force_flag: str | None = "--force") -> Iterator[Path]:
     """Yield a partial folder to write names into; when the block succeeds, they go into folder
     (checked again: check_output_folder), renamed there whole where folder is new. On any error,
     Ctrl-C or SIGTERM, the partial folder (and any parent made for it) is removed and folder is as
     it was. Stale partial folders of folder are removed first (remove_stale_partials)."""
     folder = Path(folder)
-    rules = dict(force=force, option=option, legacy_names=legacy_names, required=required)
+    rules = dict(force=force, option=option, legacy_names=legacy_names, required=required, force_flag=force_flag)
     check_output_folder(folder, names, **rules)
     remove_stale_partials(folder)
     made = [] if folder.exists() else _make_parents(folder)
