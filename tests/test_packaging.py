@@ -84,22 +84,73 @@ def test_built_site_is_ignored_by_git():
     assert "site/" in (ROOT / ".gitignore").read_text(encoding="utf-8").splitlines()
 
 
+#: the commands whose options the shared section "The material and the cascade" of docs/cli.md documents
+SHARED_OPTIONS_COMMANDS = ("run", "shape", "converge")
+
+
+def cli_page_sections(text: str) -> dict[str, str]:
+    """docs/cli.md split at its '## ' headings: heading -> the section's text."""
+    return dict(re.findall(r"^## (.+?)\n(.*?)(?=^## |\Z)", text, flags=re.M | re.S))
+
+
+def names_flag(text: str, flag: str) -> bool:
+    """Whether text names a flag in backticks as a whole ('`--seed' does not name '--see')."""
+    return re.search(r"`" + re.escape(flag) + r"(?![\w-])", text) is not None
+
+
+def undocumented_parameters(text: str) -> list[str]:
+    """Every option flag (and argument) of the CLI that docs/cli.md does not name where it should.
+
+    The group's options anywhere on the page; a command's in its own section (run, shape and
+    converge: or the shared section). Parameters are told apart by param_type_name, as typer
+    builds its commands on its own copy of click, whose Option class is not click.Option."""
+    import typer
+
+    sections = cli_page_sections(text)
+    group = typer.main.get_command(cli.app)
+    missing = [f"rodbreak {flag}" for param in group.params if param.param_type_name == "option"
+               for flag in param.opts + param.secondary_opts if flag != "--help" and not names_flag(text, flag)]
+    for name, _ in cli.entry.COMMANDS:
+        section = sections.get(f"`rodbreak {name}`")
+        if section is None:
+            missing.append(f"section rodbreak {name}")
+            continue
+        if name in SHARED_OPTIONS_COMMANDS:
+            section += sections["The material and the cascade"]
+        for param in group.commands[name].params:
+            if param.param_type_name == "option":
+                missing += [f"{name} {flag}" for flag in param.opts + param.secondary_opts
+                            if flag != "--help" and not names_flag(section, flag)]
+            elif param.param_type_name == "argument":
+                shown = param.metavar or param.name.upper()         # as --help shows it, e.g. CONFIG
+                if f"`{shown}`" not in section:
+                    missing.append(f"{name} argument {shown}")
+    return missing
+
+
 def test_cli_page_documents_every_command_and_option():
-    import click
+    text = (ROOT / "docs" / "cli.md").read_text(encoding="utf-8")
+    assert not undocumented_parameters(text), f"docs/cli.md lacks {undocumented_parameters(text)}"
+
+
+def test_the_cli_page_check_sees_options_and_arguments():
     import typer
 
     text = (ROOT / "docs" / "cli.md").read_text(encoding="utf-8")
     group = typer.main.get_command(cli.app)
-    missing = [f"rodbreak {opt}" for param in group.params if isinstance(param, click.Option)
-               for opt in param.opts if opt != "--help" and f"`{opt}" not in text]
-    for name, _ in cli.entry.COMMANDS:
-        if f"## `rodbreak {name}`" not in text:
-            missing.append(f"section rodbreak {name}")
-        for param in group.commands[name].params:
-            if isinstance(param, click.Option):
-                missing += [f"{name} {opt}" for opt in param.opts + param.secondary_opts
-                            if opt != "--help" and f"`{opt}" not in text]
-    assert not missing, f"docs/cli.md lacks {missing}"
+    options = {name: [p for p in group.commands[name].params if p.param_type_name == "option"]
+               for name, _ in cli.entry.COMMANDS}
+    assert all(options.values()), "a command without options: the check would see none"
+    assert "--twist" in {flag for p in options["run"] for flag in p.opts}
+    # each of these, taken out of the page, is reported (a run option, a flag pair's second
+    # flag, an option named only in the shared section, a sweep's argument, a global option)
+    for flag, report in (("--seed", "run --seed"), ("--no-movie", "run --no-movie"),
+                         ("--twist-damping", "shape --twist-damping"), ("CONFIG", "sweep argument CONFIG"),
+                         ("--quiet", "rodbreak --quiet")):
+        cut = re.sub(r"`" + re.escape(flag) + r"(?![\w-])", "`", text)
+        assert report in undocumented_parameters(cut), flag
+    # a flag that only begins a longer one is not documentation of it
+    assert not names_flag("`--seeds`", "--seed") and names_flag("`--seed N`", "--seed")
 
 
 def test_formats_page_names_every_stored_field():
