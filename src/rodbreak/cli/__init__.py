@@ -1,14 +1,19 @@
 """The `rodbreak` command: a thin shell over the Python API, units parsed with pint at the edge.
 
-Errors in what the user gave (a bad value, unit, config key or file) print one line and exit
-with code 2; --verbose shows the traceback as well.
+Every failure is one line on stderr and an exit code: what the user gave (a bad value, unit,
+config key or file, an option the command would ignore, work too big for the machine, an output
+folder holding files rodbreak did not write) and a full disk exit with code 2, an unexpected
+failure with 1 (as does a sweep with failed points), Ctrl-C with 130 and SIGTERM with 143, after
+the command's cleanup, saying only what is saved; --verbose shows the traceback as well.
 
-The modules: entry (the typer app, its global options --verbose and --quiet, and main),
-settings (each command's settings with their help, config files, conversion to SI), output
-(JSON or tables, on stdout), progress (what a command shows on stderr while it works), and the
-commands by what they run: experiment (run, shape), convergence (converge), bench (calibrate)
-and studies (sweep, phase-diagram, quench, reproduce). A sweep's TOML config is read by
-rodbreak.sweep.config.
+The modules: entry (the typer app, its global options --verbose and --quiet, and main, which
+turns errors into the one line), settings (each command's settings with their help, config
+files, conversion to SI), option_names (the library's messages in the option names typed),
+stopping (what a stopped command says it saved), output (JSON or tables, on stdout), progress
+(what a command shows on stderr while it works), and the commands by what they run: experiment
+(run, shape), convergence (converge), bench (calibrate), studies (sweep, phase-diagram, quench,
+reproduce) and beyond (release, impact). A sweep's TOML config is read by rodbreak.sweep.config,
+output folders are written by rodbreak.io.folders, and work is planned by rodbreak.resources.
 """
 
 from ..sweep.config import sweep_points
