@@ -6,7 +6,7 @@ import pytest
 import rodbreak as rb
 from rodbreak import theory
 from rodbreak.elastica import solve_end_distance
-from rodbreak.protocols import Quench, Release, run_point
+from rodbreak.protocols import LEAD_PERIODS, Quench, Release, run_point
 from rodbreak.theory import quench_fragment_length
 
 MAT = rb.spaghetti()
@@ -57,7 +57,7 @@ def test_quench_speed_does_not_change_the_limit_curvature(quenches):
             rho_a * v ** 2 / (2 * ei * kappa_switch ** 2), rel=8e-4)  # README: kappa within 0.04 % at 50
         assert r.settings["kinetic_to_elastic"] < 1e-2
         assert r.settings["end_distance"] == pytest.approx(r.settings["quasi_static_end_distance"], abs=1e-5)
-        assert r.events[0].time > 0.5 * 2 * np.pi / MAT.bending_mode_frequency(1)
+        assert r.events[0].time > 0.5 * LEAD_PERIODS * 2 * np.pi / MAT.bending_mode_frequency(1)  # after the lead
 
 
 def test_release_at_the_curvature_maximum_is_the_cascade_building_block():

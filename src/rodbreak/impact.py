@@ -27,6 +27,7 @@ from scipy.signal import periodogram
 from .analysis import PowerLawFit, fit_power_law
 from .boundary import Pinned
 from .cascade import CascadeResult, check_seed, run_cascade, shape_imperfection
+from .cascade.run import CASCADE_WINDOW
 from .fracture import critical_stress_value, fracture_model
 from .material import Material, ParameterError, require_nonnegative, require_positive
 from .resolution import (EDGES_PER_WAVELENGTH, MAX_ELEMENTS, ResolutionWarning, auto_time_step,
@@ -57,7 +58,10 @@ class Impact:
     (default: 2 L / c plus GROWTH_FOLDS e-foldings of the fastest buckling mode), n_elements
     ('auto': the cascade's converged mesh for lambda, at least EDGES_PER_WAVELENGTH edges per
     buckling wavelength), dt [s], the stress criterion, the fracture model, critical_stress
-    [Pa] (default the material's); options go to run_cascade (strength_disorder, ...)."""
+    [Pa] (default the material's); options go to run_cascade (strength_disorder, ...). The
+    cascade is what breaks within cascade_window [s] after the first crack (default 2 ms): the run
+    ends there, unless a duration is given (it then lasts that long, cracks after the window
+    reported as late_fractures)."""
 
     material: Material
     speed: float
@@ -72,6 +76,7 @@ class Impact:
     fracture_model: str = "dynamic"
     critical_stress: float | None = None
     sample_interval: float | None = None
+    cascade_window: float = CASCADE_WINDOW
 
     def run(self, **options) -> CascadeResult:
         """The struck rod's cascade (a CascadeResult with protocol 'impact' and speed V)."""
@@ -100,7 +105,8 @@ class Impact:
         result = run_cascade(rod, boundary, sigma_c, lam, criterion=self.criterion,
                              duration=duration, dt=dt, sample_interval=interval,
                              freeze_fragments=False, fracture_model=model, seed=self.seed,
-                             measure_C=False, **options)
+                             measure_C=False, **{"cascade_window": self.cascade_window,
+                                                 "stop_at_window": self.duration is None, **options})
         return replace(result, settings=replace(result.settings, mode="impact", protocol="impact",
                                                 speed=speed, twist=0.0))
 
@@ -108,6 +114,7 @@ class Impact:
         """What the impact will take (resources.RunPlan; no companion run), from the settings alone."""
         mat, speed = self.material, self._speed()
         lam = require_positive("min_fragment_length", self.min_fragment_length, "m")
+        require_positive("cascade_window", self.cascade_window, "s")
         model = fracture_model(self.fracture_model)
         with warnings.catch_warnings():  # run() warns of a coarse mesh
             warnings.simplefilter("ignore", ResolutionWarning)
@@ -240,6 +247,8 @@ def impact_summary(result: CascadeResult) -> dict:
             "smallest_fragment_m": float(np.min(lengths)),
             "first_fracture_s": result.events[0].time if result.events else None,
             "last_fracture_s": result.events[-1].time if result.events else None,
+            "cascade_window_s": float(result.settings.cascade_window),
+            "late_fractures_s": [e.time for e in result.late_fractures],
             "min_fragment_length_m": result.min_fragment_length,
             "n_elements": int(result.settings.n_elements), "dt_s": float(result.settings.dt)}
 

@@ -15,7 +15,7 @@ import numpy as np
 from .boundary import Hinged
 from .cascade import CascadeResult, imperfect_equilibrium, predict, replay, run_cascade
 from .cascade.experiments import weakest_link_fracture
-from .cascade.run import check_strength_options, uniform_strength
+from .cascade.run import CASCADE_WINDOW, check_strength_options, uniform_strength
 from .fracture import FractureModel, critical_stress_value, fracture_model
 from .release import Release, ReleaseResult
 from .material import Material, ParameterError, preset, require_nonnegative, require_positive
@@ -24,6 +24,10 @@ from .resources import RunPlan, cascade_plan, check_plan, options_plan
 from .theory import (REFERENCE_FRAGMENT_LENGTH, REFERENCE_SPEED, kinetic_to_bending_ratio,
                      quench_fragment_length)
 from .statics import LoadingLadders, end_distance_derivative, equilibrium, fracture_end_distance
+
+
+#: the quench's lead before the quasi-static fracture point, in fundamental bending periods (Quench)
+LEAD_PERIODS = 0.02
 
 
 @dataclass(frozen=True)
@@ -37,10 +41,19 @@ class Quench:
     EI kappa^2 (1e-3 against 1e-1 J/m even at 1 m/s). The real dynamics with moving ends starts
     `lead_periods` fundamental bending periods 2 pi / omega_1 before the quasi-static fracture
     point (with strength disorder or Weibull strengths: where the stress first reaches a joint's
-    own strength, cascade.weakest_link_fracture, the cascade then run with those strengths), so
-    that the rod's slowest mode has time to respond to the moving ends, from the equilibrium there
-    with its quasi-static velocity field (dx/dD times the end speed); the kinetic/elastic ratio at
-    the switch is reported."""
+    own strength, cascade.weakest_link_fracture, the cascade then run with those strengths), from
+    the equilibrium there with its quasi-static velocity field (dx/dD times the end speed); the
+    kinetic/elastic ratio at the switch is reported. The lead (LEAD_PERIODS) only has to start the
+    dynamics before the first crack: on the quasi-static path with its velocity, the rod's slow
+    modes are off the dynamic path only by their inertial lag, ~ (v / (omega_1 L))^2 of the shape,
+    which rings undamped in bending whatever the lead (a whole period brings it back to its start
+    phase); a short lead keeps it near that phase too, so the first crack is that of the full
+    period's lead (same joint, D within 2e-5 L, time within the incubation time; the tests).
+
+    The cascade is what breaks within cascade_window [s] (cascade option, default 2 ms) after
+    the first crack: the run ends there, waiting at most 1.5 leads and the window for a first
+    crack, unless the cascade option duration is beyond the window (the run then lasts 1.5 leads
+    and duration, cracks after the window reported as late_fractures)."""
 
     material: Material
     speed: float
@@ -49,7 +62,7 @@ class Quench:
     lambda0: float = REFERENCE_FRAGMENT_LENGTH
     v0: float = REFERENCE_SPEED
     min_fragment_length: float | None = None
-    lead_periods: float = 1.0
+    lead_periods: float = LEAD_PERIODS
     n_elements: int | str = "auto"
     criterion: str = "paper"
     fracture_model: str | FractureModel | None = None
@@ -88,10 +101,12 @@ class Quench:
         boundary = (Hinged("start", velocity=(0.5 * speed, 0.0, 0.0), twist_angle=0.0),
                     Hinged("end", velocity=(-0.5 * speed, 0.0, 0.0), twist_angle=self.twist))
         rod.velocities += np.array([0.5 * speed, 0.0, 0.0])  # both ends move, at +-speed / 2
-        duration = (d_switch - d_fracture) / speed * 1.5 + options.pop("duration", 2e-3)
+        window = options.get("cascade_window", CASCADE_WINDOW)
+        after = options.pop("duration", window)
+        options.setdefault("stop_at_window", after <= window)
         result = run_cascade(rod, boundary, sigma_c, lam, criterion=self.criterion,
-                             duration=duration, dt=res.dt, fracture_model=self.fracture_model,
-                             strengths=strengths, **options)
+                             duration=(d_switch - d_fracture) / speed * 1.5 + after, dt=res.dt,
+                             fracture_model=self.fracture_model, strengths=strengths, **options)
         first = result.events[0].time if result.events else float("nan")
         return replace(result, settings=replace(
             result.settings, mode="quench", protocol="quench", speed=speed, twist=self.twist,
@@ -103,7 +118,8 @@ class Quench:
     def plan(self) -> RunPlan:
         """What the quench will take (resources.RunPlan), from the settings alone: the dynamics
         from the switch point last at most 1.5 lead times (lead_periods fundamental periods, or
-        the time the ends take to close the rod's length) and the cascade's duration."""
+        the time the ends take to close the rod's length) and the cascade window (or the
+        cascade's duration beyond it)."""
         mat = self.material
         speed = require_positive("speed", self.speed, "m/s")
         lam = (float(quench_fragment_length(speed, self.lambda0, self.v0))
@@ -112,7 +128,8 @@ class Quench:
         res = resolve(mat, lam, self.n_elements, options.get("dt"), self.fracture_model, warn=False)
         period = 2.0 * math.pi / mat.bending_mode_frequency(1)
         lead = min(require_nonnegative("lead_periods", self.lead_periods) * period, mat.length / speed)
-        duration = 1.5 * lead + require_positive("duration", options.get("duration", 2e-3), "s")
+        window = require_positive("cascade_window", options.get("cascade_window", CASCADE_WINDOW), "s")
+        duration = 1.5 * lead + require_positive("duration", options.get("duration", window), "s")
         return cascade_plan(mat, res.n_elements + 1, res.dt, duration, options.get("sample_interval", 1e-5),
                             fracture_model(self.fracture_model), lam, options.get("measure_C", True),
                             "the quench", (("lower", "speed"),))
@@ -126,7 +143,7 @@ class Quench:
 MATERIAL_KINDS = {"length": "length", "radius": "length", "density": "density",
                   "youngs_modulus": "stress", "poisson_ratio": "dimensionless", "twist_damping": "rate",
                   "critical_stress": "stress", "min_fragment_length": "length"}
-CASCADE_KINDS = {"duration": "time", "dt": "time", "strength_disorder": "dimensionless",
+CASCADE_KINDS = {"duration": "time", "cascade_window": "time", "dt": "time", "strength_disorder": "dimensionless",
                  "weibull_modulus": "dimensionless", "shape_disorder": "length", "freeze_fragments": "bool"}
 MODEL_KINDS = {"fracture_model": "str", "crack_speed": "speed", "incubation_time": "time"}
 EXPERIMENT_KINDS = {"seed": "int", "n_elements": "elements", "criterion": "str", "twist": "angle",
@@ -140,6 +157,8 @@ MODEL_KEYS = tuple(MODEL_KINDS)
 QUENCH_KEYS = ("lambda0", "v0", "lead_periods")
 IMPACT_KEYS = ("drive", "imperfection")
 PROTOCOLS = ("twist", "quench", "impact")
+#: the cascade options an impact point gives Impact itself
+IMPACT_TIMING = ("seed", "duration", "dt", "cascade_window")
 
 
 @dataclass(frozen=True)
@@ -162,7 +181,7 @@ class PointSpec:
             from .impact import Impact
 
             settings.pop("twist")
-            timing = {k: options.pop(k) for k in ("seed", "duration", "dt") if k in options}
+            timing = {k: options.pop(k) for k in IMPACT_TIMING if k in options}
             return Impact(self.material, **settings, **timing).run(**options)
         end_distance, critical_stress = settings.pop("end_distance"), settings.pop("critical_stress")
         if end_distance is not None:
@@ -179,7 +198,7 @@ class PointSpec:
         if self.protocol == "impact":
             from .impact import Impact
 
-            timing = {k: options[k] for k in ("seed", "duration", "dt") if k in options}
+            timing = {k: options[k] for k in IMPACT_TIMING if k in options}
             return Impact(self.material, **{k: v for k, v in settings.items() if k != "twist"}, **timing).plan()
         model, lam = settings["fracture_model"], self.material.min_fragment_length
         res = resolve(self.material, lam, settings["n_elements"], options.get("dt"), model, warn=False)
@@ -231,6 +250,7 @@ def _cascade_options(params: dict) -> dict:
 
     options = {k: params.pop(k) for k in CASCADE_KEYS if k in params}
     require_positive("duration", options.get("duration", 2e-3), "s")
+    require_positive("cascade_window", options.get("cascade_window", CASCADE_WINDOW), "s")
     require_nonnegative("shape_disorder", options.get("shape_disorder", 0.0))
     check_strength_options(options.get("strength_disorder", 0.0), options.get("weibull_modulus"))
     if not isinstance(options.get("freeze_fragments", True), (bool, np.bool_)):
@@ -348,6 +368,8 @@ def run_point(params: dict) -> dict:
             "speed_m_s": result.settings.get("speed"),
             "first_fracture_s": result.events[0].time if result.events else None,
             "last_fracture_s": result.events[-1].time if result.events else None,
+            "cascade_window_s": result.settings.get("cascade_window"),
+            "late_fractures_s": [e.time for e in result.late_fractures],
             "n_elements": result.settings.get("n_elements"), "dt_s": result.settings.get("dt_s"),
             "edges_per_lambda": result.settings.get("edges_per_lambda"),
             "fracture_model": result.settings.get("fracture_model")}

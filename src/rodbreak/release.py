@@ -16,12 +16,13 @@ reaches sigma_c at least lambda from the freed point and the rod ends.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from .boundary import Clamped
 from .cascade import release_cut
+from .cascade.run import CASCADE_WINDOW
 from .dynamics import DynamicsResult
 from .fracture import criterion_code, fracture_candidates, fracture_model, stress_profile
 from .material import Material, ParameterError, require_positive
@@ -66,6 +67,11 @@ class SecondFracture:
     distance: float
     stress: float
 
+    def as_dict(self) -> dict:
+        """JSON-ready fields with units in the names."""
+        return {"time_s": self.time, "position_m": self.position, "distance_m": self.distance,
+                "stress_pa": self.stress}
+
 
 @dataclass
 class ReleaseResult:
@@ -87,6 +93,8 @@ class ReleaseResult:
     second_fracture: SecondFracture | None
     overshoot_note: str | None = None
     sigma_c_note: str | None = None
+    cascade_window: float = CASCADE_WINDOW
+    late_fractures: list[SecondFracture] = field(default_factory=list)
 
     def max_curvature_ratio(self, exclusion: float = 0.0, until: float | None = None) -> float:
         """Max curvature at least `exclusion` [m] from the release point and the rod ends, up to
@@ -124,9 +132,9 @@ class ReleaseResult:
                 "similarity_error": self.similarity_error, "sigma_c_pa": self.sigma_c,
                 "sigma_c_note": self.sigma_c_note,
                 "min_fragment_length_m": self.min_fragment_length,
-                "second_fracture": None if second is None else {
-                    "time_s": second.time, "position_m": second.position,
-                    "distance_m": second.distance, "stress_pa": second.stress},
+                "second_fracture": None if second is None else second.as_dict(),
+                "cascade_window_s": self.cascade_window,
+                "late_fractures": [late.as_dict() for late in self.late_fractures],
                 "n_elements": int(self.dynamics.final.n_elements), "dt_s": self.dynamics.dt}
 
     def __repr__(self) -> str:
@@ -147,9 +155,11 @@ class Release:
     circular arc held by clamps.
     Released by a cut at `position` [m] (default L / 2; position = L frees the far end instead,
     as mode 'end' does). sigma_c [Pa] (default: the peak stress before the release, the rod
-    broke there) and min_fragment_length [m] decide a second fracture; duration [s] (default:
-    the similarity window and a quarter more, at least 1 ms), dt [s], n_elements and
-    sample_interval [s] (default the window over WINDOW_SAMPLES)."""
+    broke there) and min_fragment_length [m] decide a second fracture, counted where it comes
+    within cascade_window [s] of the release (the cascade of every protocol; one after it, where
+    the run goes on, is reported as late_fractures); duration [s] (default: the similarity window
+    and a quarter more, at least 1 ms, at most the cascade window unless the similarity window
+    needs more), dt [s], n_elements and sample_interval [s] (default the window over WINDOW_SAMPLES)."""
 
     material: Material
     end_distance: float | None = None
@@ -165,6 +175,7 @@ class Release:
     min_fragment_length: float | None = None
     criterion: str = "paper"
     fracture_model: str = "dynamic"
+    cascade_window: float = CASCADE_WINDOW
 
     def run(self) -> ReleaseResult:
         """The held shape, the release, the dynamics and the measurements; n_elements "auto" and
@@ -208,7 +219,8 @@ class Release:
         result = ReleaseResult(dynamics, position, float(before[vertex]), mode, free_length, window,
                                math.nan, math.nan, math.nan, math.nan, sigma_c, lam, None,
                                similarity_note(before, s, vertex, WINDOW_MAX_FRACTION * free_length),
-                               None if self.sigma_c is not None else held_peak_note(held_stress, s, vertex))
+                               None if self.sigma_c is not None else held_peak_note(held_stress, s, vertex),
+                               self.cascade_window)
         _measure(result, self.criterion)
         return result
 
@@ -219,7 +231,8 @@ class Release:
         window = (max(float(release_peak_time(mat, WINDOW_MIN_EDGES * length / n_elements)),
                       WINDOW_MIN_OPENINGS * model.opening_time(mat)),
                   float(release_peak_time(mat, WINDOW_MAX_FRACTION * free_length)))
-        duration = (max(1e-3, 1.25 * window[1]) if self.duration is None
+        cascade_window = require_positive("cascade_window", self.cascade_window, "s")
+        duration = (max(min(1e-3, cascade_window), 1.25 * window[1]) if self.duration is None
                     else require_positive("duration", self.duration, "s"))
         interval = (window[1] / WINDOW_SAMPLES if self.sample_interval is None
                     else require_positive("sample_interval", self.sample_interval, "s"))
@@ -339,12 +352,17 @@ def _measure(result: ReleaseResult, criterion: str) -> None:
         result.similarity_error = float(np.max(np.abs(
             dyn.curvature[np.flatnonzero(in_window)[-1], near][inside] / result.initial_curvature
             - release_curvature_ratio(eta[inside]))))
-    result.second_fracture = _second_fracture(result, criterion)
+    second = _second_fracture(result, criterion)
+    if second is not None and second.time > result.cascade_window * (1.0 + 1e-12):
+        result.late_fractures = [second]   # after the cascade window: not the cascade's
+        second = None
+    result.second_fracture = second
 
 
 def _second_fracture(result: ReleaseResult, criterion: str) -> SecondFracture | None:
     """The first sample and joint where the stress reaches sigma_c at least lambda from the freed
-    point and the rod ends (fracture.fracture_candidates), or None."""
+    point and the rod ends (fracture.fracture_candidates), or None; the release at t = 0 is the
+    first crack."""
     dyn, lam = result.dynamics, result.min_fragment_length
     rod = dyn.final
     ok = fracture_candidates(rod, lam) & (np.abs(rod.arc_length - result.position) >= lam)

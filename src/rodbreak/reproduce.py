@@ -24,6 +24,7 @@ import pandas as pd
 
 from . import analysis, io, theory
 from .material import ParameterError, preset, require_nonnegative
+from .resources import CASCADE_WINDOW
 from .theory import REFERENCE_SPEED
 from .plots import (agreement_caption, plot_cascade_history, plot_cascade_snapshots,
                     plot_critical_ellipse, plot_phase_diagram, plot_quench_scaling, save_figure)
@@ -55,6 +56,13 @@ SECTOR_UNITS = {"angle_lo": "rad", "angle_hi": "rad",
                 **{f"{name}_{stat}": unit for name, unit in (("twist_stress", "Pa"), ("bending_stress", "Pa"),
                                                              ("stress", "Pa"), ("twist", "rad"), ("kappa", "1/m"))
                    for stat in ("mean", "std")}}
+
+
+def _count(value) -> int:
+    """Number of entries of a list column's value (a list, or its JSON text in a CSV table)."""
+    if isinstance(value, str):
+        value = json.loads(value)
+    return len(value) if isinstance(value, (list, tuple)) else 0
 
 
 def _ok(table: pd.DataFrame) -> pd.DataFrame:
@@ -127,14 +135,17 @@ def point_bytes(points: list[dict], where: str) -> float:
 
 def phase_diagram_points(twists, end_distances, *, min_fragment_length: float = 0.03, samples: int = 1,
                          strength_disorder: float = 0.0, seed: int = 1, material: str = "spaghetti",
-                         fracture_model: str = "dynamic") -> list[dict]:
+                         fracture_model: str = "dynamic", cascade_window: float = CASCADE_WINDOW) -> list[dict]:
     """The points of phase_diagram_experiment (twists [rad] x end distances [m], samples with their
-    seeds where there are several or strength disorder), each checked before any runs (checked_points)."""
+    seeds where there are several or strength disorder), each checked before any runs (checked_points);
+    the cascade window [s] a setting of the points where it is not the default (whose points are
+    those of earlier versions, which counted the same 2 ms after the crack at t = 0)."""
     require_nonnegative("strength_disorder", strength_disorder)
+    window = {} if cascade_window == CASCADE_WINDOW else {"cascade_window": [float(cascade_window)]}
     points = grid_points(protocol=["twist"], material=[material], twist=list(map(float, twists)),
                          end_distance=list(map(float, end_distances)),
                          min_fragment_length=[float(min_fragment_length)],
-                         **model_axes(fracture_model))
+                         **model_axes(fracture_model), **window)
     if samples > 1 or strength_disorder > 0:
         points = ensemble_points(points, samples, seed,
                                  {"strength_disorder": ("fixed", float(strength_disorder))})
@@ -142,15 +153,19 @@ def phase_diagram_points(twists, end_distances, *, min_fragment_length: float = 
 
 
 def quench_points(speeds, *, samples: int = 2, strength_disorder: float = 0.02, seed: int = 3,
-                  material: str = "spaghetti", fracture_model: str = "dynamic") -> list[dict]:
+                  material: str = "spaghetti", fracture_model: str = "dynamic",
+                  cascade_window: float = CASCADE_WINDOW) -> list[dict]:
     """The points of quench_experiment (speeds [m/s], at least 3 different, x samples with their
-    seeds), each checked before any runs (checked_points)."""
+    seeds; the cascade window [s] a setting of every point, so that a sweep of the quench before
+    the window, which counted cracks up to 77 ms after the first, is not resumed into one), each
+    checked before any runs (checked_points)."""
     speeds = [float(v) for v in speeds]
     if len(set(speeds)) < 3:
         raise ParameterError(f"speeds must hold at least 3 different speeds for the power-law fits, "
                              f"got {len(set(speeds))}")
     require_nonnegative("strength_disorder", strength_disorder)
     points = ensemble_points(grid_points(protocol=["quench"], material=[material], speed=speeds,
+                                         cascade_window=[float(cascade_window)],
                                          **model_axes(fracture_model)), samples, seed,
                              {"strength_disorder": ("fixed", float(strength_disorder))})
     return checked_points(points, "quench")
@@ -160,14 +175,15 @@ def phase_diagram_experiment(folder, twists, end_distances, *, min_fragment_leng
                              samples: int = 1, strength_disorder: float = 0.0, seed: int = 1,
                              material: str = "spaghetti", workers: int | None = None,
                              scheduler=None, progress: bool = True,
-                             fracture_model: str = "dynamic") -> dict:
+                             fracture_model: str = "dynamic", cascade_window: float = CASCADE_WINDOW) -> dict:
     """Replayed twist-then-bend cascades over a (twist [rad], end distance [m]) grid: the phase
     diagram of fragment number over (Tw, kappa_c) with the Eq. 3 curve and the Eq. 7 line drawn
     with C measured in the same sweep (paper Fig. 1e)."""
     folder = Path(folder)
     points = phase_diagram_points(twists, end_distances, min_fragment_length=min_fragment_length,
                                   samples=samples, strength_disorder=strength_disorder, seed=seed,
-                                  material=material, fracture_model=fracture_model)
+                                  material=material, fracture_model=fracture_model,
+                                  cascade_window=cascade_window)
     workers = check_where(workers, scheduler, point_bytes(points, "phase diagram"))
     table = run_sweep(TASK, points, folder / "sweep", workers=workers, scheduler=scheduler,
                       progress=progress)
@@ -189,7 +205,7 @@ def phase_diagram_experiment(folder, twists, end_distances, *, min_fragment_leng
                                   twist_bins=min(8, len(twists)), kappa_bins=8)
     files.append(str(io.write_table(with_units(bins, BIN_UNITS), folder / "phase_diagram_bins.csv")))
     summary = {"fracture_model": fracture_model, "material": material, "points": len(table),
-               "errors": int(len(table) - len(ok)), "C": C.value, "C_stderr": C.stderr,
+               "cascade_window_s": float(cascade_window), "errors": int(len(table) - len(ok)), "C": C.value, "C_stderr": C.stderr,
                "binary_onset_twist_deg": math.degrees(theory.binary_onset_twist(mat, C=C.value)),
                "theory_agreement": agreement, "theory_agreement_meaning": agreement_caption(agreement),
                "binary_fraction": float((ok["n_fragments"] == 2).mean()),
@@ -247,14 +263,16 @@ def _plot_ellipse(ok: pd.DataFrame, sectors: pd.DataFrame, mat, fits: dict):
 
 def quench_experiment(folder, speeds, *, samples: int = 2, strength_disorder: float = 0.02,
                       seed: int = 3, material: str = "spaghetti", workers: int | None = None,
-                      scheduler=None, progress: bool = True, fracture_model: str = "dynamic") -> dict:
+                      scheduler=None, progress: bool = True, fracture_model: str = "dynamic",
+                      cascade_window: float = CASCADE_WINDOW) -> dict:
     """Quenches at speeds [m/s] with lambda(v) = lambda0 (v / v0)^(-1/4), seeded strength disorder:
-    smallest-fragment length and fragment number against v with power-law fits (Fig. 2d,e).
+    smallest-fragment length and fragment number against v with power-law fits (Fig. 2d,e), the
+    fragments those of the cracks within cascade_window [s] after each rod's first.
     lambda(v) is the model's input; N(v) and its exponent (paper: 1/4) are its prediction, and
     the mean N at the slowest speed is reported against the paper's "fewer than three" at 1 mm/s."""
     folder = Path(folder)
     points = quench_points(speeds, samples=samples, strength_disorder=strength_disorder, seed=seed,
-                           material=material, fracture_model=fracture_model)
+                           material=material, fracture_model=fracture_model, cascade_window=cascade_window)
     workers = check_where(workers, scheduler, point_bytes(points, "quench"))
     table = run_sweep(TASK, points, folder / "sweep", workers=workers, scheduler=scheduler,
                       progress=progress)
@@ -282,6 +300,8 @@ def quench_experiment(folder, speeds, *, samples: int = 2, strength_disorder: fl
     files.append(str(io.write_table(by_speed, folder / "quench_by_speed.csv")))
     slowest = numbers.loc[numbers["speed_m_s"].idxmin()]
     summary = {"fracture_model": fracture_model, "points": len(table), "errors": int(len(table) - len(ok)),
+               "cascade_window_s": float(cascade_window),
+               "late_fractures": int(ok["late_fractures_s"].map(_count).sum()) if "late_fractures_s" in ok else 0,
                "length_exponent": length_fit.exponent, "length_exponent_stderr": length_fit.exponent_stderr,
                "length_exponent_is_input": True,
                "number_exponent": number_fit.exponent, "number_exponent_stderr": number_fit.exponent_stderr,

@@ -28,6 +28,10 @@ from .material import ParameterError
 #: project's machine) measures 33 us a step at 400 elements and 68 us at 800, 82-85 ns per
 #: vertex; dynamics.CHUNK_VERTEX_STEPS (2e6 vertex-steps, about 0.15 s) says the same
 SECONDS_PER_VERTEX_STEP = 85e-9
+#: the cascade of every protocol is what breaks within this time after the first crack [s]
+#: (cascade.run_cascade's cascade_window): the twist protocol's 2 ms after its first crack at
+#: t = 0, well past the time the bending waves of a crack take to reach the ends of a 24 cm rod
+CASCADE_WINDOW = 2e-3
 #: most time steps of one run
 MAX_STEPS = 10 ** 9
 #: longest expected wall time of one run [s]
@@ -191,6 +195,7 @@ def options_plan(material, res, options: dict, model, min_fragment_length: float
 
     defaults = run_cascade.__kwdefaults__
     duration = require_positive("duration", options.get("duration", defaults["duration"]), "s")
+    require_positive("cascade_window", options.get("cascade_window", defaults["cascade_window"]), "s")
     interval = options.get("sample_interval", defaults["sample_interval"])
     if interval is not None:
         require_positive("sample_interval", interval, "s")

@@ -4,7 +4,7 @@ CascadeResult with its history."""
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
@@ -71,6 +71,8 @@ class CascadeSettings(Mapping):
     switch_end_distance: float | None = None        # quench: where the dynamics took over [m]
     kinetic_to_elastic: float | None = None         # quench: energy ratio at the switch
     weibull_modulus: float | None = None   # Weibull joint strengths (strength.py), else None
+    cascade_window: float = 2e-3           # the cascade: what breaks this long after the first crack [s]
+    stop_at_window: bool = False           # the run ended at the window's end (else it lasted duration)
 
     def __getitem__(self, key: str):
         """The field `key` (dt_s: dt)."""
@@ -99,7 +101,10 @@ class CascadeResult(History):
     vertices. kappa_c [1/m] and sigma_c [Pa] are the curvature and critical stress of the first
     fracture; C = max curvature after it / kappa_c (paper, text before Eq. 7) and C_peak come
     from a companion run without further cracks (binary_fracture_ratio), made where run_cascade
-    was asked to measure them (None otherwise, and without a fracture).
+    was asked to measure them (None otherwise, and without a fracture). events and
+    fragment_lengths are the cascade's: the cracks within the cascade window after the first
+    (settings.cascade_window) and the pieces they cut; late_fractures are the cracks after it,
+    where the run went on (they are in the history and the final rod, not in the fragments).
     """
 
     events: list[FractureEvent]
@@ -116,6 +121,7 @@ class CascadeResult(History):
     settings: CascadeSettings | None = None
     C: float | None = None
     C_peak: float | None = None
+    late_fractures: list[FractureEvent] = field(default_factory=list)
 
     def __repr__(self) -> str:
         """Fragments, crack times, sigma_c, kappa_c, loading, resolution and C in one line, without arrays."""
@@ -132,6 +138,8 @@ class CascadeResult(History):
                          f"{' / '.join(f'{t:.3f}' for t in times)} ms")
         else:
             parts.append("no crack")
+        if self.late_fractures:
+            parts.append(f"{len(self.late_fractures)} late (after the cascade window)")
         parts.append(f"sigma_c = {self.sigma_c / 1e6:.3g} MPa" if self.sigma_c is not None else "no sigma_c")
         if self.kappa_c is not None and np.isfinite(self.kappa_c):
             parts.append(f"kappa_c = {self.kappa_c:.3g} 1/m")
@@ -161,10 +169,13 @@ class CascadeResult(History):
         return float(sum(e.released_energy for e in self.events))
 
     def summary(self) -> dict:
-        """JSON-ready summary: n_fragments, fragment_lengths_m, events, kappa_c_per_m, sigma_c_pa, C."""
+        """JSON-ready summary: n_fragments, fragment_lengths_m, events, late_fractures, cascade_window_s,
+        kappa_c_per_m, sigma_c_pa, C."""
         return {"n_fragments": self.n_fragments,
                 "fragment_lengths_m": [float(x) for x in self.fragment_lengths],
                 "events": [e.as_dict() for e in self.events],
+                "late_fractures": [e.as_dict() for e in self.late_fractures],
+                "cascade_window_s": self.settings.get("cascade_window"),
                 "kappa_c_per_m": self.kappa_c, "sigma_c_pa": self.sigma_c,
                 "C": self.C, "C_peak": self.C_peak, "min_fragment_length_m": self.min_fragment_length,
                 "end_distance_m": self.settings.get("end_distance"),

@@ -20,7 +20,7 @@ from ..fracture import fracture_model as make_fracture_model
 from ..history import History, concatenate
 from ..material import ParameterError, require_nonnegative, require_positive
 from ..resolution import auto_time_step
-from ..resources import COMPANION_HISTORY_BYTES, RunPlan, cascade_plan, check_plan, companion_every
+from ..resources import CASCADE_WINDOW, COMPANION_HISTORY_BYTES, RunPlan, cascade_plan, check_plan, companion_every
 from ..rod import Rod
 from ..strength import check_modulus, check_strength_disorder, joint_segment_lengths, weibull_strengths
 
@@ -217,6 +217,8 @@ class _CascadeRun:
         self.kappa_c = float("nan")
         self.after_first = None
         self.step = 0
+        self.first_step: int | None = None  # the step of the first crack
+        self.window_steps: int | None = None  # stop this many steps after the first crack (None: go on)
         self.skip_entry = False
         self.full_history = True   # False: curvature only (the companion run behind C)
 
@@ -261,16 +263,25 @@ class _CascadeRun:
         self.skip_entry = True
         return status, int(vertex), float(stress)
 
+    def end_step(self, n_steps: int) -> int:
+        """The step the run ends at: n_steps, or the cascade window's end where it comes first and
+        the run stops there (window_steps)."""
+        if self.window_steps is None or self.first_step is None:
+            return n_steps
+        return min(n_steps, self.first_step + self.window_steps)
+
     def run(self, n_steps: int, fracture_on: bool, stop_when_done: bool) -> None:
-        """Advance to global step n_steps (or until nothing can break any more), cracking and splitting."""
+        """Advance to global step n_steps (or the window's end, or until nothing can break any
+        more), cracking and splitting."""
         while True:
             # the compiled loop returns every chunk of steps, so that Ctrl-C is seen promptly
-            target = min(n_steps, self.step + chunk_steps(self.state.n_vertices))
+            end = self.end_step(n_steps)
+            target = min(end, self.step + chunk_steps(self.state.n_vertices))
             status, vertex, stress = self._stretch(target, fracture_on)
             if self.progress is not None:
-                self.progress(self.step * self.dt, n_steps * self.dt)
+                self.progress(self.step * self.dt, end * self.dt)
             if status == kernels.STATUS_OK:
-                if self.step >= n_steps:
+                if self.step >= self.end_step(n_steps):
                     return
                 continue
             if status == kernels.STATUS_STOPPED:
@@ -287,6 +298,7 @@ class _CascadeRun:
         state, time = self.state, self.step * self.dt
         if not self.events:
             self.kappa_c = float(state.curvature()[vertex])
+            self.first_step = self.step
         self.events.append(FractureEvent(time, float(state.arc_length[vertex]), stress,
                                          float(self.strength[vertex]),
                                          int(state.piece_of_vertex()[vertex]), 0.0))
@@ -339,6 +351,7 @@ class _CascadeRun:
         twin.openings = [_Opening(o.vertex, o.start_step, o.end_step, o.moments.copy(),
                                   o.state.copy(), o.event) for o in self.openings]
         twin.after_first = None
+        twin.window_steps = None  # the companion run goes on to the bending waves' arrival
         twin.progress = None  # the companion run behind C reports nothing
         twin.skip_entry = True
         return twin
@@ -363,7 +376,8 @@ def run_cascade(rod: Rod, boundary, sigma_c, min_fragment_length: float, *,
                 fracture_model: "str | FractureModel | None" = None,
                 measure_C: bool = True, weibull_modulus: float | None = None,
                 progress: Callable[[float, float], None] | None = None,
-                strengths: np.ndarray | None = None) -> CascadeResult:
+                strengths: np.ndarray | None = None, cascade_window: float = CASCADE_WINDOW,
+                stop_at_window: bool = False) -> CascadeResult:
     """Run the cascade from a loaded rod (copied) under its boundary conditions.
 
     sigma_c: critical stress [Pa] (float, or "replay": the rod's own peak stress, so that it
@@ -381,6 +395,11 @@ def run_cascade(rod: Rod, boundary, sigma_c, min_fragment_length: float, *,
     critical stresses (M,) [Pa] drawn already at the scale sigma_c (joint_strengths; the
     weakest-link fracture point was found with them), used as they are; strength_disorder,
     weibull_modulus and seed then only say how they were drawn.
+
+    The cascade is what breaks within cascade_window [s] after the first crack (cracks started
+    up to then): its events and fragments; the cracks after it, where the run goes on, are the
+    result's late_fractures and cut no fragment. stop_at_window: the run ends at the window's end
+    (duration then only bounds the wait for a first crack); else it lasts duration.
     """
     code = criterion_code(criterion)
     criterion = criterion_name(code)
@@ -390,6 +409,7 @@ def run_cascade(rod: Rod, boundary, sigma_c, min_fragment_length: float, *,
         raise ParameterError(f"min_fragment_length must be in [0, length = {rod.material.length:g} m), got {lam:g} m")
     dt = check_time_step(rod, auto_time_step(rod.material, rod.n_elements, model) if dt is None else dt)
     duration = require_positive("duration", duration, "s")
+    cascade_window = require_positive("cascade_window", cascade_window, "s")
     strength_disorder, weibull_modulus = check_strength_options(strength_disorder, weibull_modulus)
     if strengths is not None:
         strengths = _given_strengths(strengths, rod.n_vertices)
@@ -424,6 +444,8 @@ def run_cascade(rod: Rod, boundary, sigma_c, min_fragment_length: float, *,
     run = _CascadeRun(state, boundary, strength, lam, code, dt, sample_every,
                       model.opening_time(mat), freeze_fragments, model.averaging_time(), stresses,
                       progress)
+    window_steps = int(round(cascade_window / dt))
+    run.window_steps = window_steps if stop_at_window else None
     if progress is not None:
         progress(0.0, n_steps * dt)
     run.run(n_steps, True, stop_when_done)
@@ -433,17 +455,43 @@ def run_cascade(rod: Rod, boundary, sigma_c, min_fragment_length: float, *,
     state = run.state
     ratios = (binary_fracture_ratio(run.after_first) if measure_C and run.after_first is not None
               else (None, None))
+    counted, late = window_events(run.events, run.first_step, window_steps, dt)
     return CascadeResult(
-        **vars(history), C=ratios[0], C_peak=ratios[1],
-        events=run.events, fragment_lengths=state.piece_lengths(), stress=stress_hist,
+        **vars(history), C=ratios[0], C_peak=ratios[1], late_fractures=late,
+        events=counted, fragment_lengths=counted_pieces(state, late), stress=stress_hist,
         arc_length=state.arc_length, kappa_c=run.kappa_c, sigma_c=nominal,
         min_fragment_length=lam, initial=initial, final=state,
         frozen_kinetic_energy=run.frozen_kinetic, criterion=criterion,
         settings=CascadeSettings(
             dt=dt, duration=duration, freeze_fragments=freeze_fragments,
             strength_disorder=strength_disorder, weibull_modulus=weibull_modulus, seed=seed,
-            n_elements=int(rod.n_elements),
+            n_elements=int(rod.n_elements), cascade_window=cascade_window, stop_at_window=stop_at_window,
             edges_per_lambda=lam * rod.n_elements / mat.length, **model.summary(mat)))
+
+
+def window_events(events: list[FractureEvent], first_step: int | None, window_steps: int,
+                  dt: float) -> tuple[list[FractureEvent], list[FractureEvent]]:
+    """(the cascade's events: started within window_steps steps of dt [s] after the first crack's
+    step, the late fractures: those after), in the order they came."""
+    if first_step is None:
+        return list(events), []
+    last = (first_step + window_steps) * dt * (1.0 + 1e-12)
+    return ([e for e in events if e.time <= last], [e for e in events if e.time > last])
+
+
+def counted_pieces(state: Rod, late: list[FractureEvent]) -> np.ndarray:
+    """Rest length of every fragment the counted cracks cut (P,) [m]: the final rod's pieces
+    joined again across the gaps of the late fractures."""
+    if not late:
+        return state.piece_lengths()
+    s, late_gaps = state.arc_length, {e.link for e in late}
+    lengths, start = [], 0
+    for first, last in state.pieces():
+        if last in late_gaps:  # the gap link `last` joins this piece to the next
+            continue
+        lengths.append(s[last] - s[start])
+        start = last + 1
+    return np.array(lengths)
 
 
 def _given_strengths(strengths, n_vertices: int) -> np.ndarray:

@@ -64,6 +64,7 @@ def release(
         "it); paper: at once")),
     duration: Optional[str] = Opt(None, metavar="TIME", help=help_text(
         "time simulated after the release, e.g. 1ms", "the similarity window and a quarter more, at least 1 ms")),
+    cascade_window: Optional[str] = Opt(None, metavar="TIME", help=help_text(CASCADE_SETTINGS["cascade-window"].help, "2 ms")),
     material: str = Opt("spaghetti", metavar="NAME", help=help_text("material preset")),
     figure: Optional[Path] = Opt(None, metavar="FILE", help=help_text(FIGURE_HELP)),
     as_json: bool = Opt(False, "--json", metavar="", help=help_text(JSON_HELP)),
@@ -89,7 +90,8 @@ def release(
             min_fragment_length, "length", "--min-fragment-length"),
         sigma_c=None if critical_stress is None else positive_quantity(critical_stress, "stress", "--critical-stress"),
         n_elements=release_elements(elements), fracture_model=fracture_model,
-        duration=None if duration is None else positive_quantity(duration, "time", "--duration"))
+        duration=None if duration is None else positive_quantity(duration, "time", "--duration"),
+        **window_option(cascade_window))
     with feedback_for(ctx, as_json) as feedback, named_options():
         note_compiling(feedback, None)
         result = Release(mat, **settings).run()
@@ -172,6 +174,7 @@ def impact(
     fracture_model: str = Opt("dynamic", metavar="MODEL", help=help_text(MODEL_HELP)),
     duration: Optional[str] = Opt(None, metavar="TIME", help=help_text(
         "time simulated, e.g. 1ms", "2 L / c plus 12 e-foldings of the fastest buckling mode")),
+    cascade_window: Optional[str] = Opt(None, metavar="TIME", help=help_text(CASCADE_SETTINGS["cascade-window"].help, "2 ms")),
     material: str = Opt("spaghetti", metavar="NAME", help=help_text("material preset")),
     workers: Optional[int] = Opt(None, metavar="N", help=help_text(WORKERS_HELP, "all cores")),
     scheduler: Optional[str] = Opt(None, metavar="ADDRESS", help=help_text(SCHEDULER_HELP, NO_SCHEDULER)),
@@ -194,6 +197,7 @@ def impact(
     check_impact_options(settings)
     if duration is not None:
         settings["duration"] = positive_quantity(duration, "time", "--duration")
+    settings.update(window_option(cascade_window))
     if at_least_one("--samples", samples) == 1 and len(speeds) == 1:
         refuse_sweep_options(out=out, workers=workers, scheduler=scheduler)
         summary = _one_impact(ctx, float(speeds[0]), seed, settings, figure, as_json)
@@ -201,6 +205,11 @@ def impact(
         folder = check_impact_sweep(preset(material), speeds, out, workers)
         summary = _impact_sweep(ctx, speeds, samples, seed, settings, folder, workers, scheduler, figure, as_json)
     emit(summary, as_json, "rodbreak impact")
+
+
+def window_option(text: str | None) -> dict:
+    """{'cascade_window': [s]} of a --cascade-window given, {} without one."""
+    return {} if text is None else {"cascade_window": positive_quantity(text, "time", "--cascade-window")}
 
 
 def impact_min_fragment_length(material: str, text: str) -> float:

@@ -14,6 +14,7 @@ from typing import Optional
 import typer
 
 from ..units import UserError
+from .option_names import named_options
 from .output import as_list, emit
 from .progress import cascade_options, feedback_for, note_compiling
 from .settings import (CONFIG_HELP, JSON_HELP, RUN_SETTINGS, SHAPE_SETTINGS, help_text, load_config,
@@ -47,6 +48,7 @@ def run(
     weibull_modulus: Optional[str] = option(RUN_SETTINGS, "weibull-modulus"),
     shape_disorder: Optional[str] = option(RUN_SETTINGS, "shape-disorder"),
     duration: Optional[str] = option(RUN_SETTINGS, "duration"),
+    cascade_window: Optional[str] = option(RUN_SETTINGS, "cascade-window"),
     dt: Optional[str] = option(RUN_SETTINGS, "dt"),
     sample_interval: Optional[str] = option(RUN_SETTINGS, "sample-interval"),
     free_fragments: Optional[bool] = option(RUN_SETTINGS, "free-fragments",
@@ -74,7 +76,7 @@ def run(
         radius=radius, density=density, youngs_modulus=youngs_modulus, poisson_ratio=poisson_ratio,
         twist_damping=twist_damping, criterion=criterion, seed=seed, strength_disorder=strength_disorder,
         weibull_modulus=weibull_modulus, shape_disorder=shape_disorder, duration=duration, dt=dt,
-        sample_interval=sample_interval,
+        sample_interval=sample_interval, cascade_window=cascade_window,
         free_fragments=free_fragments), load_config(config))
     if settings["end-distance"] is not None and settings["critical-stress"] is not None:
         raise UserError("give --end-distance (replay a measured trial) or --critical-stress (predict), not both")
@@ -151,7 +153,7 @@ def run_experiment(settings: dict, progress: Callable[[float, float], None] | No
     from ..cascade import predict, replay
 
     mat = material_from(settings)
-    options = {"duration": settings["duration"], "dt": settings["dt"],
+    options = {"duration": settings["duration"], "cascade_window": settings["cascade-window"], "dt": settings["dt"],
                "sample_interval": settings["sample-interval"], "seed": settings["seed"],
                "strength_disorder": settings["strength-disorder"],
                "weibull_modulus": settings["weibull-modulus"],
@@ -162,9 +164,10 @@ def run_experiment(settings: dict, progress: Callable[[float, float], None] | No
     common = dict(min_fragment_length=settings["min-fragment-length"],
                   n_elements=settings["elements"], criterion=settings["criterion"],
                   fracture_model=model_from(settings), **options)
-    if settings["end-distance"] is not None:
-        return replay(mat, settings["end-distance"], settings["twist"], **common)
-    return predict(mat, settings["twist"], critical_stress=settings["critical-stress"], **common)
+    with named_options():  # a setting's message names its option (--duration, --cascade-window)
+        if settings["end-distance"] is not None:
+            return replay(mat, settings["end-distance"], settings["twist"], **common)
+        return predict(mat, settings["twist"], critical_stress=settings["critical-stress"], **common)
 
 
 #: the files of a run's --output folder, and those written with --movie

@@ -15,6 +15,7 @@ COMMON_OPTION_NAMES = {"sigma_c": "--critical-stress", "critical_stress": "--cri
                        "end_distance": "--end-distance", "twist": "--twist",
                        "min_fragment_length": "--min-fragment-length", "n_elements": "--elements",
                        "fracture_model": "--fracture-model", "duration": "--duration", "material": "--material",
+                       "cascade_window": "--cascade-window",
                        "criterion": "--criterion", "crack_speed": "--crack-speed",
                        "incubation_time": "--incubation-time", "length": "--length", "radius": "--radius",
                        "density": "--density", "youngs_modulus": "--youngs-modulus",

@@ -86,7 +86,11 @@ CASCADE_SETTINGS = {
                                "strength", "MODULUS"),
     "shape-disorder": Setting("length", 0.0, "RMS amplitude of a smooth shape imperfection, relaxed to "
                               "equilibrium before the fracture test, e.g. 0.1mm", "0 m"),
-    "duration": Setting("time", 2e-3, "time limit of the cascade, e.g. 1ms", "2 ms"),
+    "duration": Setting("time", 2e-3, "time limit of the cascade, e.g. 1ms; beyond --cascade-window the run "
+                        "goes on and reports the cracks after the window apart (late_fractures)", "2 ms"),
+    "cascade-window": Setting("time", 2e-3, "the cascade: what breaks within this time after the first "
+                              "crack (its fragments and events; later cracks are late_fractures), e.g. 1ms",
+                              "2 ms"),
     "dt": Setting("time", None, "time step, e.g. 50ns", "auto: 0.8 of the stability limit, at most 1 us"),
     "sample-interval": Setting("time", 1e-5, "time between two samples of the history, e.g. 50us",
                                "10 us"),

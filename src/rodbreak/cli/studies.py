@@ -29,6 +29,8 @@ SCHEDULER_HELP = ("Dask scheduler address to run the points on, e.g. tcp://host:
 NO_SCHEDULER = "none: local processes"
 #: --fracture-model of the commands that run sweeps
 MODEL_HELP = CASCADE_SETTINGS["fracture-model"].help
+#: --cascade-window of the commands that run sweeps
+WINDOW_HELP = CASCADE_SETTINGS["cascade-window"].help
 
 
 def sweep(
@@ -156,6 +158,7 @@ def phase_diagram(
     samples: int = Opt(1, metavar="N", help=help_text("samples per grid point (with --strength-disorder)")),
     strength_disorder: str = Opt("0", metavar="RATIO", help=help_text(
         "relative spread of sigma_c along each rod, e.g. 2percent or 0.02")),
+    cascade_window: str = Opt("2ms", metavar="TIME", help=help_text(WINDOW_HELP)),
     seed: int = Opt(1, metavar="SEED", help=help_text("random seed of the samples' disorder")),
     material: str = Opt("spaghetti", metavar="NAME", help=help_text("material preset")),
     fracture_model: str = Opt("dynamic", metavar="MODEL", help=help_text(MODEL_HELP)),
@@ -171,10 +174,11 @@ def phase_diagram(
     end_distances = parse_range(end_distance, "length", "--end-distance")
     lam = parse_quantity(min_fragment_length, "length", "--min-fragment-length")
     spread = parse_quantity(strength_disorder, "dimensionless", "--strength-disorder")
+    window = parse_quantity(cascade_window, "time", "--cascade-window")
     option_checks({"protocol": "twist", **model_option(fracture_model)}, [
         ("--material", "material", [material]), ("--min-fragment-length", "min_fragment_length", [lam]),
         ("--twist", "twist", twists), ("--end-distance", "end_distance", end_distances),
-        ("--strength-disorder", "strength_disorder", [spread])])
+        ("--strength-disorder", "strength_disorder", [spread]), ("--cascade-window", "cascade_window", [window])])
     samples, seed = at_least_one("--samples", samples), seed_option(seed)
     workers = check_where_options(workers, scheduler)
     with saved_on_stop(folder, ("sweep",)), feedback_for(ctx, as_json) as feedback:
@@ -183,7 +187,7 @@ def phase_diagram(
         summary = phase_diagram_experiment(
             folder, twists, end_distances, min_fragment_length=lam, samples=samples,
             strength_disorder=spread, seed=seed, material=material, workers=workers, scheduler=scheduler,
-            progress=False, fracture_model=fracture_model)
+            progress=False, fracture_model=fracture_model, cascade_window=window)
     emit(summary, as_json, "rodbreak phase-diagram")
 
 
@@ -195,6 +199,7 @@ def quench(
     samples: int = Opt(2, metavar="N", help=help_text("samples per speed")),
     strength_disorder: str = Opt("0.02", metavar="RATIO", help=help_text(
         "relative spread of sigma_c along each rod, e.g. 2percent or 0.02")),
+    cascade_window: str = Opt("2ms", metavar="TIME", help=help_text(WINDOW_HELP)),
     seed: int = Opt(3, metavar="SEED", help=help_text("random seed of the samples' disorder")),
     material: str = Opt("spaghetti", metavar="NAME", help=help_text("material preset")),
     fracture_model: str = Opt("dynamic", metavar="MODEL", help=help_text(MODEL_HELP)),
@@ -211,9 +216,10 @@ def quench(
     folder = output_folder(out)
     velocities = parse_range(speeds, "speed", "--speeds")
     spread = parse_quantity(strength_disorder, "dimensionless", "--strength-disorder")
+    window = parse_quantity(cascade_window, "time", "--cascade-window")
     option_checks({"protocol": "quench", **model_option(fracture_model)}, [
         ("--speeds", "speed", velocities), ("--material", "material", [material]),
-        ("--strength-disorder", "strength_disorder", [spread])])
+        ("--strength-disorder", "strength_disorder", [spread]), ("--cascade-window", "cascade_window", [window])])
     if len(set(velocities)) < 3:
         raise UserError(f"--speeds must hold at least 3 different speeds for the power-law fits, "
                         f"got {len(set(velocities))}: {speeds}")
@@ -224,7 +230,7 @@ def quench(
         feedback.watch(SweepWatch(feedback, folder, "quench", ("sweep",)))
         summary = quench_experiment(folder, velocities, samples=samples, strength_disorder=spread, seed=seed,
                                     material=material, workers=workers, scheduler=scheduler, progress=False,
-                                    fracture_model=fracture_model)
+                                    fracture_model=fracture_model, cascade_window=window)
         if movie:
             summary["movies"] = quench_movies(folder, (min(velocities), max(velocities)), material,
                                               fracture_model, feedback)
