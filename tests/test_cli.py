@@ -189,7 +189,7 @@ def test_reproduce_quick(run_json, tmp_path):
 
 
 BAD = [
-    (["run", "--end-distance", "30cm"], "end_distance"),
+    (["run", "--end-distance", "30cm"], "--end-distance must be in (0, L = 0.24 m)"),
     (["run", "--end-distance", "18kg"], "--end-distance must be a length"),
     (["run", "--twist", "abc"], "--twist must be an angle"),
     (["run", "--twist", "400deg", "--critical-stress", "19MPa"], "twist must be in"),
