@@ -158,9 +158,9 @@ def test_formats_page_names_every_stored_field():
     fields = (list(io.HISTORY_UNITS) + list(io.STATIC_UNITS) + list(io.ROD_ARRAYS)
               + list(io.EVENT_DTYPE.names) + list(io.MATERIAL_UNITS) + list(io.RESERVED_ATTRS)
               + ["events", "material/", "settings/", "final/", "initial/", "columns", "units"])
-    summary_keys = ["n_fragments", "fragment_lengths_m", "kappa_c_per_m", "sigma_c_pa", "C_peak",
-                    "min_fragment_length_m", "end_distance_m", "twist_rad", "shape_relaxation_m",
-                    *rodbreak.cascade.RESOLUTION_KEYS]
+    summary_keys = ["n_fragments", "fragment_lengths_m", "late_fractures", "cascade_window_s", "kappa_c_per_m",
+                    "sigma_c_pa", "C_peak", "min_fragment_length_m", "end_distance_m", "twist_rad",
+                    "shape_relaxation_m", *rodbreak.cascade.RESOLUTION_KEYS]
     undocumented = sorted({f for f in fields + summary_keys if f"`{f}`" not in text})
     assert not undocumented, f"docs/formats.md does not name {undocumented}"
     assert f"`{io.FORMAT}`" in text or f'"{io.FORMAT}"' in text
