@@ -295,18 +295,18 @@ def quantity(kind: str, examples: dict[str, float] | None = None, typical: dict[
     return st.one_of(*drawn, st.sampled_from(sorted(examples.items()))) if examples else st.one_of(*drawn)
 
 
-#: the issue's extreme durations (nan, inf and 1e400 s must be refused)
-DURATIONS = {"1e-12 s": 1e-12, "1e-9 s": 1e-9, "1 us": 1e-6, "1 ms": 1e-3, "1 s": 1.0, "1e3 s": 1e3,
+#: the issue's extreme durations (nan, inf and 1e400 s must be refused; 1e-310 s is subnormal: 1 / it overflows)
+DURATIONS = {"1e-310 s": 1e-310, "1e-12 s": 1e-12, "1e-9 s": 1e-9, "1 us": 1e-6, "1 ms": 1e-3, "1 s": 1.0, "1e3 s": 1e3,
              "1e6 s": 1e6, "0 s": 0.0, "-1 ms": -1e-3, "nan s": math.nan, "1e400 s": math.inf, "inf s": math.inf}
 #: the issue's time steps
 TIME_STEPS = {"1e-15s": 1e-15, "1e-12 s": 1e-12, "1e-9 s": 1e-9, "50ns": 5e-8, "1 us": 1e-6, "1e-3 s": 1e-3,
               "1 s": 1.0, "0 s": 0.0, "-1ns": -1e-9, "nan s": math.nan}
 #: the issue's speeds
-SPEEDS = {"1e-9 m/s": 1e-9, "1e-6m/s": 1e-6, "1 mm/s": 1e-3, "3mm/s": 3e-3, "0.5 m/s": 0.5, "30 m/s": 30.0,
-          "500 m/s": 500.0, "1e9 m/s": 1e9, "0 m/s": 0.0, "-1 m/s": -1.0, "nan m/s": math.nan}
+SPEEDS = {"1e-310 m/s": 1e-310, "1e-9 m/s": 1e-9, "1e-6m/s": 1e-6, "1 mm/s": 1e-3, "3mm/s": 3e-3, "0.5 m/s": 0.5,
+          "30 m/s": 30.0, "500 m/s": 500.0, "1e9 m/s": 1e9, "0 m/s": 0.0, "-1 m/s": -1.0, "nan m/s": math.nan}
 STRESSES = {"19MPa": 1.9e7, "19.5 MPa": 1.95e7, "1 Pa": 1.0, "1e12 Pa": 1e12, "0 Pa": 0.0, "-19 MPa": -1.9e7}
-LENGTHS = {"18cm": 0.18, "12 cm": 0.12, "3cm": 0.03, "2 mm": 2e-3, "1 um": 1e-6, "24 cm": 0.24, "1 m": 1.0,
-           "0 m": 0.0, "-1 cm": -0.01}
+LENGTHS = {"1e-310 m": 1e-310, "18cm": 0.18, "12 cm": 0.12, "3cm": 0.03, "2 mm": 2e-3, "1 um": 1e-6, "24 cm": 0.24,
+           "1 m": 1.0, "0 m": 0.0, "-1 cm": -0.01}
 ELEMENTS = st.sampled_from(["1", "2", "3", "4", "50", "120", "1e9", "auto", "AUTO", "0", "-5", "50.5", "1,000",
                             "10_000", "", "many"])
 
@@ -319,7 +319,7 @@ lengths = quantity("length", LENGTHS, {"18cm": 0.18, "17.5 cm": 0.175, "20cm": 0
                                        "12cm": 0.12, "1um": 1e-6})
 
 
-def quantity_lists(items, max_size: int = 4, ranges=()):
+def quantity_lists(items, max_size: int = 4, ranges=(), typical: dict | None = None):
     """Comma lists of 0 to max_size quantities (each drawn from items) or one of the ranges
     ('start:stop:count', ANY): (text, SI list), (text, REFUSE) or (text, ANY)."""
     def joined(drawn):
@@ -332,13 +332,18 @@ def quantity_lists(items, max_size: int = 4, ranges=()):
             meaning = [float(m) for m in meanings]
         return ",".join(text for text, _ in drawn), meaning
     lists = st.lists(items, min_size=0, max_size=max_size).map(joined)
-    return st.one_of(lists, lists, st.sampled_from([(text, ANY) for text in ranges])) if ranges else lists
+    drawn = [lists, lists] + ([st.sampled_from([(text, ANY) for text in ranges])] if ranges else [])
+    return st.one_of(*drawn, st.sampled_from(sorted(typical.items()))) if typical else st.one_of(*drawn)
 
 
 def speed_lists(max_size: int = 4):
     """Comma lists of 0 to max_size speeds, or a range."""
     return quantity_lists(speeds, max_size, ("1mm/s:30mm/s:4", "10m/s:40m/s:3", "1:2:0", "1mm/s:1mm/s:3",
-                                             "0:1:3", "1mm/s:1m/s:1e9", "a:b:c"))
+                                             "0:1:3", "1mm/s:1m/s:1e9", "a:b:c"),
+                          {"10m/s,20m/s,40m/s": [10.0, 20.0, 40.0], "5 m/s, 10 m/s, 20 m/s": [5.0, 10.0, 20.0],
+                           "1mm/s,3mm/s,30mm/s": [1e-3, 3e-3, 3e-2],
+                           "1mm/s,0.5m/s,30mm/s,3mm/s": [1e-3, 0.5, 3e-2, 3e-3],
+                           "30 m/s": [30.0]})
 
 
 def must_refuse(drawn: dict) -> list[str]:
@@ -431,18 +436,23 @@ RELEASE_FIELDS = {"--curvature": "curvature", "--end-distance": "end_distance", 
                   "--critical-stress": "sigma_c", "--duration": "duration"}
 angles = quantity("angle", {"1e3 deg": math.radians(1e3), "-300deg": math.radians(-300), "7 rad": 7.0},
                   {"0deg": 0.0, "90 deg": math.pi / 2, "300deg": math.radians(300), "1 rad": 1.0})
-release_draws = dict(curvature=optional(quantity("curvature", {"1e6 1/m": 1e6, "0 1/m": 0.0},
+release_draws = dict(held=st.sampled_from(["curvature", "end-distance"] * 3 + ["both", "neither"]),
+                     curvature=(quantity("curvature", {"1e6 1/m": 1e6, "0 1/m": 0.0},
                                                  {"10 1/m": 10.0, "5/m": 5.0, "20 1/m": 20.0})),
-                     end_distance=optional(lengths), twist=optional(angles),
-                     mode=optional(st.sampled_from(["cut", "end", "both", ""])), position=optional(lengths),
+                     end_distance=lengths, twist=optional(angles),
+                     mode=optional(st.sampled_from(["cut", "end", "cut", "end", "both", ""])),
+                     position=optional(lengths),
                      min_fragment_length=optional(lengths), critical_stress=optional(stresses),
-                     elements=optional(ELEMENTS), fracture_model=optional(st.sampled_from(["dynamic", "paper", "x"])),
+                     elements=optional(ELEMENTS),
+                     fracture_model=optional(st.sampled_from(["dynamic", "paper", "dynamic", "paper", "x"])),
                      duration=optional(durations))
 
 
-def case_release(probe, capfd, tmp_path, curvature, end_distance, twist, mode, position, min_fragment_length,
+def case_release(probe, capfd, tmp_path, held, curvature, end_distance, twist, mode, position, min_fragment_length,
                  critical_stress, elements, fracture_model, duration) -> str:
-    """`release` with the drawn options."""
+    """`release` of the held shape drawn (--curvature, --end-distance, both or neither) with the drawn options."""
+    curvature = curvature if held in ("curvature", "both") else None
+    end_distance = end_distance if held in ("end-distance", "both") else None
     drawn = given_options(curvature=curvature, end_distance=end_distance, twist=twist, position=position,
                           min_fragment_length=min_fragment_length, critical_stress=critical_stress,
                           duration=duration)
@@ -461,9 +471,10 @@ def case_release(probe, capfd, tmp_path, curvature, end_distance, twist, mode, p
 
 @PROPERTY
 @given(**release_draws)
-@example(curvature=("10 1/m", 10.0), end_distance=None, twist=None, mode=None, position=None,
+@example(held="curvature", curvature=("10 1/m", 10.0), end_distance=None, twist=None, mode=None, position=None,
          min_fragment_length=None, critical_stress=None, elements=None, fracture_model="paper", duration=None)
-@example(curvature=None, end_distance=("18cm", 0.18), twist=("300deg", math.radians(300)), mode="cut",
+@example(held="end-distance", curvature=None, end_distance=("18cm", 0.18), twist=("300deg", math.radians(300)),
+         mode="cut",
          position=("12 cm", 0.12), min_fragment_length=None, critical_stress=None, elements=None,
          fracture_model=None, duration=("1ms", 1e-3))
 def test_property_release(probe, capfd, tmp_path, **drawn):
@@ -541,8 +552,9 @@ def case_impact_sweep(probe, capfd, tmp_path, speed, samples, out, workers, dura
     return verdict
 
 
-impact_sweep_draws = dict(speed=speed_lists(), samples=optional(st.sampled_from(["1", "2", "0"])), out=st.booleans(),
-                          workers=optional(st.sampled_from(["1", "0", "100000"])), duration=optional(durations))
+impact_sweep_draws = dict(speed=speed_lists(), samples=optional(st.sampled_from(["1", "2", "0"])),
+                          out=st.sampled_from([True] * 4 + [False]),
+                          workers=optional(st.sampled_from(["1", "1", "0", "100000"])), duration=optional(durations))
 
 
 @PROPERTY
@@ -779,7 +791,8 @@ reproduce_draws = dict(out=st.sampled_from(["new", "", " ", "file", "theirs", "n
 
 
 def case_reproduce(probe, capfd, tmp_path, out, workers, full, scheduler) -> str:
-    """`reproduce --out DIR`: refused with the folder as it was (a user's file and folder kept), or its first sweep reached."""
+    """`reproduce --out DIR`: refused with the folder as it was (a user's file and folder kept), or its first
+    sweep reached."""
     base = tmp_path / f"reproduce-{time.perf_counter_ns()}"
     base.mkdir()
     folder = {"new": base / "paper", "file": base / "notes.txt", "theirs": base / "theirs",
@@ -823,7 +836,7 @@ def toml_string(text: str) -> str:
 
 
 sweep_draws = dict(
-    protocol=st.sampled_from(["quench", "impact"]), out=st.sampled_from(["new", "new", "", " "]),
+    protocol=st.sampled_from(["quench", "impact"]), out=st.sampled_from(["new"] * 8 + ["", " "]),
     samples=optional(st.sampled_from(["1", "2", "0", "-1", "1e3", "\"2\"", "2.5"])),
     seed=optional(st.sampled_from(["1", "0", "-1", "\"x\"", "1e400"])),
     speed=speed_lists(3),
@@ -853,7 +866,8 @@ def case_sweep(probe, capfd, tmp_path, protocol, out, samples, seed, speed, fixe
         lines += ["[distributions]", f"sigma_c = {disorder}"]
     path = tmp_path / f"sweep-{stamp}.toml"
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
-    outcome = rodbreak(probe, capfd, "sweep", path, "--out", folder if out == "new" else out, "--json", "--workers", "1")
+    outcome = rodbreak(probe, capfd, "sweep", path, "--out", folder if out == "new" else out, "--json",
+                       "--workers", "1")
     keys = ["protocol", "samples", "seed", "speed", "grid", "fixed", "distributions", *fixed, "sigma_c",
             "critical_stress", str(path), path.name]
     refused = must_refuse({f"fixed {key}": value for key, value in fixed.items()
@@ -878,7 +892,8 @@ def case_sweep(probe, capfd, tmp_path, protocol, out, samples, seed, speed, fixe
 
 @PROPERTY
 @given(**sweep_draws)
-@example(protocol="quench", out="new", samples="1", seed="1", speed=("1mm/s,3mm/s", [1e-3, 3e-3]), fixed={}, disorder=None)
+@example(protocol="quench", out="new", samples="1", seed="1", speed=("1mm/s,3mm/s", [1e-3, 3e-3]), fixed={},
+         disorder=None)
 @example(protocol="impact", out="new", samples=None, seed=None, speed=("30 m/s", [30.0]),
          fixed={"duration": ("0.5 ms", 5e-4)}, disorder='["weibull", "19 MPa", 6]')
 def test_property_sweep(probe, capfd, tmp_path, **drawn):
@@ -893,10 +908,12 @@ GOOD = [
     ("run", case_run, dict(dt=None, duration=("0.5 ms", 5e-4), incubation_time=("5 us", 5e-6),
                            crack_speed=("450m/s", 450.0), sample_interval=("20us", 2e-5), elements="120",
                            end_distance=None, critical_stress=("19.5 MPa", 1.95e7))),
-    ("release", case_release, dict(curvature=("10 1/m", 10.0), end_distance=None, twist=None, mode=None,
+    ("release", case_release, dict(held="curvature", curvature=("10 1/m", 10.0), end_distance=None, twist=None,
+                                   mode=None,
                                    position=None, min_fragment_length=None, critical_stress=None, elements=None,
                                    fracture_model="paper", duration=None)),
-    ("release", case_release, dict(curvature=None, end_distance=("18cm", 0.18), twist=("300deg", math.radians(300)),
+    ("release", case_release, dict(held="end-distance", curvature=None, end_distance=("18cm", 0.18),
+                                   twist=("300deg", math.radians(300)),
                                    mode="cut", position=("12 cm", 0.12), min_fragment_length=None,
                                    critical_stress=None, elements=None, fracture_model=None,
                                    duration=("1ms", 1e-3))),
