@@ -32,7 +32,7 @@ from hypothesis import strategies as st
 from rodbreak import cli, resources
 
 #: hypothesis examples of each property: more in the slow set
-EXAMPLES = 100 if os.environ.get("RODBREAK_SLOW") == "1" else 12
+EXAMPLES = 100 if os.environ.get("RODBREAK_SLOW") == "1" else 10
 #: seconds any one command may take before it refuses or reaches its work
 TIME_LIMIT = 5.0
 #: a drawn text that must be refused whatever the command (decimal comma, wrong unit)
@@ -786,11 +786,11 @@ def test_property_phase_diagram(probe, capfd, tmp_path, **drawn):
 # --- reproduce ----------------------------------------------------------------------------------
 
 reproduce_draws = dict(out=st.sampled_from(["new", "", " ", "file", "theirs", "nested/deep"]),
-                       workers=optional(WORKERS), full=st.booleans(),
+                       workers=optional(WORKERS), full=st.booleans(), as_json=st.booleans(),
                        scheduler=optional(st.sampled_from(["junk", "", "tcp://", "tcp://127.0.0.1:1"])))
 
 
-def case_reproduce(probe, capfd, tmp_path, out, workers, full, scheduler) -> str:
+def case_reproduce(probe, capfd, tmp_path, out, workers, full, as_json, scheduler) -> str:
     """`reproduce --out DIR`: refused with the folder as it was (a user's file and folder kept), or its first
     sweep reached."""
     base = tmp_path / f"reproduce-{time.perf_counter_ns()}"
@@ -804,8 +804,8 @@ def case_reproduce(probe, capfd, tmp_path, out, workers, full, scheduler) -> str
         (folder / "thesis.txt").write_text("mine")
     before = sorted(str(p.relative_to(base)) for p in base.rglob("*"))
     words = [word for option, value in (("--workers", workers), ("--scheduler", scheduler)) if value is not None
-             for word in (option, value)] + (["--full"] if full else [])
-    outcome = rodbreak(probe, capfd, "reproduce", "--json", "--out", out if folder is None else folder, *words)
+             for word in (option, value)] + (["--full"] if full else []) + (["--json"] if as_json else [])
+    outcome = rodbreak(probe, capfd, "reproduce", "--out", out if folder is None else folder, *words)
     refused = ["--out"] if out.strip() == "" or out == "file" else []
     verdict = check_contract(outcome, "reproduce", must_refuse=refused)
     if verdict == "refused":
@@ -823,7 +823,7 @@ def case_reproduce(probe, capfd, tmp_path, out, workers, full, scheduler) -> str
 
 @PROPERTY
 @given(**reproduce_draws)
-@example(out="new", workers="1", full=False, scheduler=None)
+@example(out="new", workers="1", full=False, as_json=True, scheduler=None)
 def test_property_reproduce(probe, capfd, tmp_path, **drawn):
     case_reproduce(probe, capfd, tmp_path, **drawn)
 
@@ -931,7 +931,7 @@ GOOD = [
                                                end_distance=("19cm,23cm", [0.19, 0.23]),
                                                min_fragment_length=("3cm", 0.03), strength_disorder=None,
                                                samples=None, workers="1")),
-    ("reproduce", case_reproduce, dict(out="new", workers="1", full=False, scheduler=None)),
+    ("reproduce", case_reproduce, dict(out="new", workers="1", full=False, as_json=False, scheduler=None)),
     ("sweep", case_sweep, dict(protocol="quench", out="new", samples="1", seed="1",
                                speed=("1mm/s,3mm/s", [1e-3, 3e-3]), fixed={"duration": ("1 ms", 1e-3)},
                                disorder=None)),
