@@ -393,18 +393,19 @@ def given_options(**options) -> dict:
 
 #: run's options drawn (their settings keys: the flags without dashes)
 RUN_DRAWN = ("--dt", "--duration", "--incubation-time", "--crack-speed", "--sample-interval", "--critical-stress",
-             "--end-distance")
+             "--end-distance", "--min-fragment-length")
 run_draws = dict(dt=optional(time_steps), duration=optional(durations), incubation_time=optional(durations),
                  crack_speed=optional(speeds), sample_interval=optional(durations), elements=optional(ELEMENTS),
-                 end_distance=optional(lengths), critical_stress=optional(stresses))
+                 end_distance=optional(lengths), critical_stress=optional(stresses),
+                 min_fragment_length=optional(lengths))
 
 
 def case_run(probe, capfd, tmp_path, dt, duration, incubation_time, crack_speed, sample_interval, elements,
-             end_distance, critical_stress) -> str:
+             end_distance, critical_stress, min_fragment_length=None) -> str:
     """`run --output DIR` with the drawn options: refused, or reached with their values and a plan that fits."""
     drawn = given_options(dt=dt, duration=duration, incubation_time=incubation_time, crack_speed=crack_speed,
                           sample_interval=sample_interval, end_distance=end_distance,
-                          critical_stress=critical_stress)
+                          critical_stress=critical_stress, min_fragment_length=min_fragment_length)
     words = flags(drawn) + (["--elements", elements] if elements is not None else [])
     folder = tmp_path / f"run-{time.perf_counter_ns()}"
     outcome = rodbreak(probe, capfd, "run", "--json", "--output", folder, *words)
@@ -421,9 +422,10 @@ def case_run(probe, capfd, tmp_path, dt, duration, incubation_time, crack_speed,
 @PROPERTY
 @given(**run_draws)
 @example(dt=("50ns", 5e-8), duration=("1ms", 1e-3), incubation_time=None, crack_speed=None, sample_interval=None,
-         elements=None, end_distance=("18cm", 0.18), critical_stress=None)
+         elements=None, end_distance=("18cm", 0.18), critical_stress=None, min_fragment_length=None)
 @example(dt=None, duration=("0.5 ms", 5e-4), incubation_time=("5 us", 5e-6), crack_speed=("450m/s", 450.0),
-         sample_interval=("20us", 2e-5), elements="120", end_distance=None, critical_stress=("19MPa", 1.9e7))
+         sample_interval=("20us", 2e-5), elements="120", end_distance=None, critical_stress=("19MPa", 1.9e7),
+         min_fragment_length=("3 cm", 0.03))
 def test_property_run(probe, capfd, tmp_path, **drawn):
     case_run(probe, capfd, tmp_path, **drawn)
 
