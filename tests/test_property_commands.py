@@ -211,8 +211,9 @@ def check_contract(outcome: Outcome, command: str, *, folder: Path | None = None
 
 
 def check_plans(probe: Probe, outcome: Outcome) -> None:
-    """Work reached after the planner accepted its run (or its points'), every plan finite and fitting."""
+    """Work reached with finite arguments after the planner accepted its run, every plan finite and fitting."""
     context = f"rodbreak {' '.join(outcome.args)}"
+    check_arguments(outcome.reached, outcome)
     assert probe.plans, ("work reached before the resource planner saw its run", context)
     for plan in probe.plans:
         assert math.isfinite(plan.dt) and plan.dt > 0, (plan, context)
@@ -221,6 +222,28 @@ def check_plans(probe: Probe, outcome: Outcome) -> None:
         assert plan.memory_bytes <= resources.MEMORY_FRACTION * resources.machine_memory(), (plan, context)
         assert plan.history_peak_bytes <= resources.HISTORY_LIMIT_BYTES, (plan, context)
         assert plan.wall_seconds <= resources.MAX_WALL_SECONDS, (plan, context)
+
+
+def check_arguments(reached: Reached, outcome: Outcome) -> None:
+    """The statics or dynamics reached with finite SI arguments: dt > 0, a finite rod, joint strengths > 0 (inf:
+    unbreakable, never NaN), lambda >= 0."""
+    import numpy as np
+
+    context = f"rodbreak {' '.join(outcome.args)}"
+    given = reached.given
+    if reached.stage == "dynamics":
+        rod = given["rod"]
+        assert np.all(np.isfinite(rod.positions)) and rod.n_vertices >= 3, context
+        if "dt" in given:
+            assert math.isfinite(given["dt"]) and given["dt"] > 0, (given["dt"], context)
+            assert math.isfinite(given["lam"]) and given["lam"] >= 0, (given["lam"], context)
+            strength = np.asarray(given["strength"], dtype=float)
+            assert not np.any(np.isnan(strength)) and np.all(strength > 0), (strength, context)
+            assert math.isfinite(given["opening_time"]) and given["opening_time"] >= 0, context
+    else:
+        for value in list(given["args"]) + list(given["kwargs"].values()):
+            if isinstance(value, float) or (isinstance(value, np.ndarray) and value.dtype.kind == "f"):
+                assert np.all(np.isfinite(value)), (given, context)
 
 
 def check_points(reached: Reached, outcome: Outcome) -> list[dict]:
@@ -672,6 +695,13 @@ def case_calibrate(probe, capfd, tmp_path, strengths, trials, strength_length, o
             assert 0 < weibull["weibull_modulus"] < 1e6, (weibull, outcome.args)
             if not strengths[2]:
                 assert weibull["reference_length_m"] is None, (weibull, outcome.args)
+            values = expect["strengths"]
+            if isinstance(values, list) and not strengths[2] and 0 < min(values) and max(values) < 1e3 * min(values):
+                from scipy.stats import weibull_min
+
+                modulus, _, scale = weibull_min.fit(values, floc=0.0)  # the maximum-likelihood fit, read as written
+                assert math.isclose(weibull["weibull_modulus"], modulus, rel_tol=1e-3), (weibull, modulus, values)
+                assert math.isclose(weibull["weibull_scale_pa"], scale, rel_tol=1e-3), (weibull, scale, values)
         for row, trial in zip(trials or [], payload.get("trials", [])):
             assert same(trial["twist_rad"], math.radians(float(row[0]))), (trial, row, outcome.args)
             assert same(trial["end_distance_m"], float(row[1]) / 100), (trial, row, outcome.args)
