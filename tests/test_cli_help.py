@@ -124,7 +124,7 @@ def test_rendered_help_has_no_placeholders(help_of, name):
     ("shape", "--end-distance", "e.g. 18cm"),
     ("calibrate", "--calipers", "'diameter [mm]'"),
     ("calibrate", "--end-conditions", "[default: pinned-pinned]"),
-    ("sweep", "--workers", "[default: all cores]"),
+    ("sweep", "--workers", "[default: all cores, as many as fit"),
     ("sweep", "CONFIG", "[grid]"),
     ("phase-diagram", "--twist", "[default: 0deg:345deg:8]"),
     ("quench", "--speeds", "mm/s"),

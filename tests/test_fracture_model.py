@@ -340,7 +340,7 @@ def test_sweep_configs_take_the_fracture_model_and_auto_elements():
     both = sweep_points({"protocol": "twist", "grid": {"fracture_model": ["dynamic", "paper"]},
                          "fixed": {"n_elements": 50, "end_distance": "20 cm"}})
     assert [p["fracture_model"] for p in both] == ["dynamic", "paper"]
-    with pytest.raises(UserError, match="apply to fracture_model='dynamic' only"):
+    with pytest.raises(UserError, match=r"apply to fracture_model='dynamic' \(--fracture-model dynamic\) only"):
         sweep_points({"protocol": "twist", "fixed": {"fracture_model": "paper", "crack_speed": "450 m/s",
                                                      "end_distance": "20 cm"}})
     with pytest.raises(UserError, match="n_elements must be 'auto' or an integer"):

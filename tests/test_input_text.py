@@ -292,3 +292,30 @@ def test_converge_levels_flag_and_refusals(capsys, tmp_path, ladder_seen):
     # arrays for single-valued settings are still refused, with the one-line message as before
     config.write_text("levels = [50, 100]\ntwist = [0, 1]\n")
     one_error_line(rodbreak(capsys, "converge", "--config", config), "--twist must be an angle", "got a list [0, 1]")
+
+
+# --- integer flags: read as the input layer reads integers ---------------------------------------
+
+@pytest.mark.parametrize("args, flag", [
+    (["run", "--end-distance", "18cm", "--seed", "1_0"], "--seed"),
+    (["run", "--end-distance", "18cm", "--seed", "1,0"], "--seed"),
+    (["quench", "--out", "{tmp}/q", "--seed", "1_0"], "--seed"),
+    (["quench", "--out", "{tmp}/q", "--samples", "2,0"], "--samples"),
+    (["phase-diagram", "--out", "{tmp}/p", "--workers", "2_0"], "--workers"),
+    (["impact", "--samples", "1,0"], "--samples"),
+    (["impact", "--seed", "1_000"], "--seed"),
+])
+def test_integer_flags_take_digits_only(capsys, tmp_path, args, flag):
+    # Python's int() reads '1_0' as 10: an integer flag is read by units.parse_integer instead
+    args = [a.replace("{tmp}", str(tmp_path)) for a in args]
+    one_error_line(rodbreak(capsys, *args), f"{flag} must be an integer", "no commas or underscores")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_integer_flags_read_plain_digits(capsys):
+    from rodbreak.cli.settings import integer_parser
+
+    assert integer_parser("--seed")("12") == 12 and integer_parser("--seed")(7) == 7
+    code, out, err = rodbreak(capsys, "run", "--end-distance", "18cm", "--fracture-model", "paper",
+                              "--duration", "10us", "--seed", "12", "--json")
+    assert code == 0, err

@@ -181,10 +181,10 @@ def test_critical_stress_and_sigma_c_together_are_refused(capfd, tmp_path):
 @pytest.mark.parametrize("args, fragments", [
     (["quench", "--speeds", "0mm/s,1mm/s,2mm/s"], ["--speeds: speed must be > 0 m/s, got 0"]),
     (["quench", "--speeds", "1mm/s,1mm/s,2mm/s"], ["--speeds must hold at least 3 different speeds", "got 2"]),
-    (["quench", "--strength-disorder", "-1"], ["--strength-disorder: strength_disorder must be >= 0, got -1"]),
+    (["quench", "--strength-disorder", "-1"], ["--strength-disorder must be in [0, 0.3]", "got -1"]),
     (["quench", "--fracture-model", "bogus"], ["--fracture-model must be 'dynamic' or 'paper', got 'bogus'"]),
     (["quench", "--seed", "-1"], ["--seed must be an integer >= 0, got -1"]),
-    (["phase-diagram", "--strength-disorder", "-1"], ["--strength-disorder: strength_disorder must be >= 0, got -1"]),
+    (["phase-diagram", "--strength-disorder", "-1"], ["--strength-disorder must be in [0, 0.3]", "got -1"]),
     (["phase-diagram", "--end-distance", "30cm,40cm"], ["--end-distance: end_distance must be in (0, L = 0.24 m)"]),
     (["phase-diagram", "--twist", "0deg,3000deg"], ["--twist"]),
     (["phase-diagram", "--twist", ","], ["--twist must hold at least one value, got none"]),

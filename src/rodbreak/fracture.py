@@ -237,8 +237,9 @@ class FractureModel:
         if self.name not in FRACTURE_MODELS:
             raise ParameterError(f"fracture_model must be one of {list(FRACTURE_MODELS)}, got {self.name!r}")
         if self.name == "paper" and (self.crack_speed is not None or self.incubation_time is not None):
-            raise ParameterError("crack_speed and incubation_time apply to fracture_model='dynamic' only; "
-                                 "the paper model breaks instantly")
+            raise ParameterError("crack_speed and incubation_time (--crack-speed, --incubation-time) apply to "
+                                 "fracture_model='dynamic' (--fracture-model dynamic) only; the paper model "
+                                 "breaks instantly")
         if self.crack_speed is not None:
             object.__setattr__(self, "crack_speed", require_positive("crack_speed", self.crack_speed, "m/s"))
         if self.incubation_time is not None:

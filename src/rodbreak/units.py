@@ -66,7 +66,9 @@ def registry() -> pint.UnitRegistry:
 
 
 def _a(kind: str) -> str:
-    """'a length', 'an angle': the kind with its article, for messages."""
+    """'a length', 'an angle', 'a plain number': the kind with its article, for messages."""
+    if kind == "dimensionless":
+        return "a plain number"
     words = kind.replace("_", " ")
     return ("an " if words[0] in "aeiou" else "a ") + words
 

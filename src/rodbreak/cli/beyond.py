@@ -16,8 +16,8 @@ from .option_names import COMMON_OPTION_NAMES
 from .option_names import named_options as named_settings
 from .output import emit
 from .progress import SweepWatch, feedback_for, note_compiling
-from .settings import CASCADE_SETTINGS, JSON_HELP, help_text
-from .studies import MODEL_HELP, NO_SCHEDULER, OUT_HELP, SCHEDULER_HELP, WORKERS_HELP
+from .settings import CASCADE_SETTINGS, JSON_HELP, help_text, integer_parser
+from .studies import MODEL_HELP, NO_SCHEDULER, SCHEDULER_HELP, WORKERS_HELP
 
 Opt = typer.Option
 
@@ -158,8 +158,10 @@ def impact(
         "impact speed V, or several, at least 3 different (a comma list or 'start:stop:count'), for the "
         "fragment-length exponent, e.g. 10m/s,20m/s,40m/s")),
     out: Optional[str] = Opt(None, "--out", metavar="DIR", help=help_text(
-        "output folder of a sweep over several speeds (" + OUT_HELP + ")", "none: one speed, nothing written")),
-    samples: int = Opt(1, metavar="N", help=help_text("runs (seeds of the straightness error) per speed")),
+        "output folder of a sweep over several speeds; rerun the same command to resume an interrupted "
+        "sweep (finished points are kept)", "none: one speed, nothing written")),
+    samples: int = Opt(1, parser=integer_parser("--samples"), metavar="N",
+                       help=help_text("runs (seeds of the straightness error) per speed")),
     drive: str = Opt("struck", metavar="DRIVE", help=help_text(
         "struck: the rod moves at V onto a held end (dropped onto a plate); both: both ends driven "
         "towards each other at V/2")),
@@ -167,7 +169,8 @@ def impact(
         "minimum fragment length lambda; the fragments follow it (README), e.g. 2mm")),
     imperfection: str = Opt("1um", metavar="LENGTH", help=help_text(
         "RMS of the initial straightness error the buckling grows from, e.g. 1um")),
-    seed: int = Opt(1, metavar="SEED", help=help_text("random seed of the straightness error")),
+    seed: int = Opt(1, parser=integer_parser("--seed"), metavar="SEED",
+                    help=help_text("random seed of the straightness error")),
     elements: str = Opt("auto", metavar="N", help=help_text(
         "number of rod elements N, or auto: the cascade's converged mesh, and at least 10 edges per "
         "buckling wavelength")),
@@ -176,7 +179,8 @@ def impact(
         "time simulated, e.g. 1ms", "2 L / c plus 12 e-foldings of the fastest buckling mode")),
     cascade_window: Optional[str] = Opt(None, metavar="TIME", help=help_text(CASCADE_SETTINGS["cascade-window"].help, "2 ms")),
     material: str = Opt("spaghetti", metavar="NAME", help=help_text("material preset")),
-    workers: Optional[int] = Opt(None, metavar="N", help=help_text(WORKERS_HELP, "all cores")),
+    workers: Optional[int] = Opt(None, parser=integer_parser("--workers"), metavar="N",
+                                 help=help_text(WORKERS_HELP, "all cores, as many as fit in memory")),
     scheduler: Optional[str] = Opt(None, metavar="ADDRESS", help=help_text(SCHEDULER_HELP, NO_SCHEDULER)),
     figure: Optional[Path] = Opt(None, metavar="FILE", help=help_text(
         FIGURE_HELP + "; several speeds: fragment length and the measured buckling wavelength against V")),
@@ -264,7 +268,7 @@ def check_impact_sweep(material, speeds, out: str | None, workers: int | None) -
     if len(distinct) < MIN_FIT_SPEEDS:
         raise UserError(f"--speed must give at least {MIN_FIT_SPEEDS} different speeds for the sweep's "
                         f"power-law fit of the fragment length, got {len(distinct)} "
-                        f"({', '.join(f'{v:g} m/s' for v in distinct)}); for one speed leave --samples at 1")
+                        f"({', '.join(f'{v:g} m/s' for v in distinct)}); for one run give one speed and leave --samples at 1")
     if out is None:
         raise UserError("--out must be given for several speeds or samples (the sweep's folder, resumable)")
     if workers is not None:

@@ -3,12 +3,13 @@ and their values in SI, command-line values over config values over defaults."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Optional
 
 from ..material import Material, preset
-from ..units import UserError, parse_setting
+from ..units import UserError, parse_integer, parse_setting
 
 try:  # Python >= 3.11
     import tomllib
@@ -169,8 +170,21 @@ def option(spec: dict[str, Setting], name: str, *flags: str):
     import typer
 
     setting = spec[name]
+    parser = integer_parser(f"--{name}") if setting.kind == "int" else None
     return typer.Option(None, *flags, help=help_text(setting.help, default_text(setting)),
-                        metavar=setting.metavar or METAVARS[setting.kind], show_default=False)
+                        metavar=setting.metavar or METAVARS[setting.kind], show_default=False, parser=parser)
+
+
+def integer_parser(flag: str) -> Callable[[str], int]:
+    """The parser of an integer option (typer's parser=): the text read exactly as the input layer
+    reads integers (units.parse_integer: no '1_0' read as 10, no '1,0'), else a UserError naming flag."""
+    def parse(text: str) -> int:
+        try:
+            return parse_integer(text, flag)
+        except ValueError as exc:
+            raise UserError(str(exc)) from None
+
+    return parse
 
 
 def load_config(path: Optional[Path]) -> dict:

@@ -14,7 +14,7 @@ from ..material import ParameterError
 from ..units import UserError, parse_quantity, parse_range, shown
 from .output import emit
 from .progress import SweepWatch, feedback_for, note_compiling
-from .settings import CASCADE_SETTINGS, JSON_HELP, help_text, load_config
+from .settings import CASCADE_SETTINGS, JSON_HELP, help_text, integer_parser, load_config
 
 Opt = typer.Option
 
@@ -43,7 +43,8 @@ def sweep(
         "modulus] or ['fixed', value], drawn per sample; sigma and the modulus are plain numbers, and "
         "mean +- 5 sd must stay valid); values take units, e.g. twist = \"0deg:300deg:4\"")),
     out: str = Opt(..., "--out", metavar="DIR", help=help_text(OUT_HELP)),
-    workers: Optional[int] = Opt(None, metavar="N", help=help_text(WORKERS_HELP, "all cores")),
+    workers: Optional[int] = Opt(None, parser=integer_parser("--workers"), metavar="N",
+                                 help=help_text(WORKERS_HELP, "all cores, as many as fit in memory")),
     scheduler: Optional[str] = Opt(None, metavar="ADDRESS", help=help_text(SCHEDULER_HELP, NO_SCHEDULER)),
     retry_errors: bool = Opt(False, "--retry-errors", metavar="", help=help_text(
         "run the points recorded as errors again (finished points are kept)")),
@@ -117,7 +118,10 @@ def option_checks(base: dict, options: Sequence[tuple[str, str, Sequence]]) -> N
             try:
                 validate_point({**known, setting: value})
             except ParameterError as exc:
-                raise UserError(f"{option}: {exc}") from None
+                message = str(exc)
+                named = f"{setting} ({option})"  # the library names the option itself: not twice
+                raise UserError(option + message[len(named):] if message.startswith(named)
+                                else f"{option}: {message}") from None
         known[setting] = values[0]
 
 
@@ -155,14 +159,17 @@ def phase_diagram(
         "end-to-end distances D at fracture of the grid: 'start:stop:count' or a comma list, e.g. 19cm,23cm")),
     min_fragment_length: str = Opt("3cm", metavar="LENGTH", help=help_text(
         "minimum fragment length lambda, e.g. 3cm")),
-    samples: int = Opt(1, metavar="N", help=help_text("samples per grid point (with --strength-disorder)")),
+    samples: int = Opt(1, parser=integer_parser("--samples"), metavar="N",
+                       help=help_text("samples per grid point (with --strength-disorder)")),
     strength_disorder: str = Opt("0", metavar="RATIO", help=help_text(
         "relative spread of sigma_c along each rod, e.g. 2percent or 0.02")),
     cascade_window: str = Opt("2ms", metavar="TIME", help=help_text(WINDOW_HELP)),
-    seed: int = Opt(1, metavar="SEED", help=help_text("random seed of the samples' disorder")),
+    seed: int = Opt(1, parser=integer_parser("--seed"), metavar="SEED",
+                    help=help_text("random seed of the samples' disorder")),
     material: str = Opt("spaghetti", metavar="NAME", help=help_text("material preset")),
     fracture_model: str = Opt("dynamic", metavar="MODEL", help=help_text(MODEL_HELP)),
-    workers: Optional[int] = Opt(None, metavar="N", help=help_text(WORKERS_HELP, "all cores")),
+    workers: Optional[int] = Opt(None, parser=integer_parser("--workers"), metavar="N",
+                                 help=help_text(WORKERS_HELP, "all cores, as many as fit in memory")),
     scheduler: Optional[str] = Opt(None, metavar="ADDRESS", help=help_text(SCHEDULER_HELP, NO_SCHEDULER)),
     as_json: bool = Opt(False, "--json", metavar="", help=help_text(JSON_HELP)),
 ) -> None:
@@ -196,14 +203,16 @@ def quench(
     out: str = Opt(..., "--out", metavar="DIR", help=help_text(OUT_HELP)),
     speeds: str = Opt("1mm/s,3mm/s,10mm/s,30mm/s,100mm/s,500mm/s", metavar="SPEEDS", help=help_text(
         "quench speeds v, at least 3 different: a comma list or 'start:stop:count', e.g. 1mm/s,30mm/s,0.5m/s")),
-    samples: int = Opt(2, metavar="N", help=help_text("samples per speed")),
+    samples: int = Opt(2, parser=integer_parser("--samples"), metavar="N", help=help_text("samples per speed")),
     strength_disorder: str = Opt("0.02", metavar="RATIO", help=help_text(
         "relative spread of sigma_c along each rod, e.g. 2percent or 0.02")),
     cascade_window: str = Opt("2ms", metavar="TIME", help=help_text(WINDOW_HELP)),
-    seed: int = Opt(3, metavar="SEED", help=help_text("random seed of the samples' disorder")),
+    seed: int = Opt(3, parser=integer_parser("--seed"), metavar="SEED",
+                    help=help_text("random seed of the samples' disorder")),
     material: str = Opt("spaghetti", metavar="NAME", help=help_text("material preset")),
     fracture_model: str = Opt("dynamic", metavar="MODEL", help=help_text(MODEL_HELP)),
-    workers: Optional[int] = Opt(None, metavar="N", help=help_text(WORKERS_HELP, "all cores")),
+    workers: Optional[int] = Opt(None, parser=integer_parser("--workers"), metavar="N",
+                                 help=help_text(WORKERS_HELP, "all cores, as many as fit in memory")),
     scheduler: Optional[str] = Opt(None, metavar="ADDRESS", help=help_text(SCHEDULER_HELP, NO_SCHEDULER)),
     movie: bool = Opt(False, "--movie", metavar="", help=help_text(
         "also film a quench at the slowest and the fastest speed (MP4 in --out, as the paper's Movies 3 and 4)")),
@@ -260,7 +269,8 @@ def reproduce(
     out: str = Opt("rodbreak-paper", "--out", metavar="DIR", help=help_text(OUT_HELP)),
     full: bool = Opt(False, "--full", metavar="", help=help_text(
         "the paper's sample sizes (long) instead of the quick set (a few minutes)")),
-    workers: Optional[int] = Opt(None, metavar="N", help=help_text(WORKERS_HELP, "all cores")),
+    workers: Optional[int] = Opt(None, parser=integer_parser("--workers"), metavar="N",
+                                 help=help_text(WORKERS_HELP, "all cores, as many as fit in memory")),
     scheduler: Optional[str] = Opt(None, metavar="ADDRESS", help=help_text(SCHEDULER_HELP, NO_SCHEDULER)),
     as_json: bool = Opt(False, "--json", metavar="", help=help_text(JSON_HELP)),
 ) -> None:
