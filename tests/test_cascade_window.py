@@ -198,3 +198,12 @@ def test_run_states_its_window_and_late_cracks(capfd):
     summary = json.loads(capfd.readouterr().out)
     assert code == 0 and summary["cascade_window_s"] == 2e-3 and summary["n_fragments"] == 4
     assert summary["late_fractures"] and all(e["time_s"] > 2e-3 for e in summary["late_fractures"])
+
+
+def test_a_sweep_config_sets_the_window_with_its_unit():
+    from rodbreak.cli import sweep_points
+
+    points = sweep_points({"protocol": "quench", "grid": {"cascade_window": ["1 ms", "500 us"]},
+                           "fixed": {"speed": "0.5 m/s", "fracture_model": "paper", "n_elements": 50}})
+    assert [p["cascade_window"] for p in points] == pytest.approx([1e-3, 5e-4], rel=1e-12)
+    assert run_point(points[1])["cascade_window_s"] == pytest.approx(5e-4, rel=1e-12)
