@@ -236,11 +236,14 @@ def test_csv_values_with_a_decimal_comma(capsys, tmp_path):
         read_bench_table(shifted, {"diameter": "m"})
     two = tmp_path / "two.csv"
     two.write_text("length [cm],mass [g]\n10,1,5\n12,2,5\n")  # pandas: a RangeIndex 10, 12 and shifted columns
-    one_error_line(rodbreak(capsys, "calibrate", "--weighing", two), "hold more values than its header")
+    one_error_line(rodbreak(capsys, "calibrate", "--weighing", two), f"--weighing {str(two)!r}: ",
+                   "hold more values than its header")
     quoted = tmp_path / "quoted.csv"
-    quoted.write_text('diameter [mm]\n"1,40"\n"1,45"\n')
-    with pytest.raises(ParameterError, match=r"finite numbers in every row: write a decimal point"):
+    quoted.write_text('diameter [mm]\n1.38\n"1,40"\n"1,45"\n')
+    with pytest.raises(ParameterError, match=r"finite numbers in every row, got '1,40' in data row 2: write a "
+                                             r"decimal point \('1.40'\)"):
         read_bench_table(quoted, {"diameter": "m"})
+    one_error_line(rodbreak(capsys, "calibrate", "--calipers", quoted), f"--calipers {str(quoted)!r}: ", "'1,40'")
     right = tmp_path / "right.csv"
     right.write_text("diameter [mm]\n1.40\n1.45\n")
     assert read_bench_table(right, {"diameter": "m"})["diameter"].tolist() == pytest.approx([1.4e-3, 1.45e-3])

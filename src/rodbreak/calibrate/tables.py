@@ -73,8 +73,8 @@ def read_bench_table(path, columns: Mapping[str, str], optional: Mapping[str, st
     except (ValueError, OverflowError) as err:
         raise ParameterError(f"path must be a readable CSV file, got {str(path)!r}: {err}") from None
     if not raw.index.equals(pd.RangeIndex(len(raw))):  # pandas made each row's surplus leading values an index
-        raise ParameterError(f"rows of {str(path)!r} hold more values than its header has columns: a decimal "
-                             f"comma ('1,43')? write a decimal point ('1.43')")
+        raise ParameterError(f"path {str(path)!r}: its rows hold more values than its header has columns: a "
+                             f"decimal comma ('1,43')? write a decimal point ('1.43')")
     parsed: dict[str, tuple[str, str | None]] = {}
     for header in raw.columns:
         name, unit = parse_header(header)
@@ -93,10 +93,15 @@ def read_bench_table(path, columns: Mapping[str, str], optional: Mapping[str, st
                                  f"{list(raw.columns)}")
         header, unit = parsed[name]
         values = pd.to_numeric(raw[header], errors="coerce").to_numpy(dtype=float)
-        if values.size == 0 or not np.all(np.isfinite(values)):
-            comma = raw[header].astype(str).str.contains(",").any()  # a quoted '1,43'
-            raise ParameterError(f"column {header!r} must hold finite numbers in every row"
-                                 + (": write a decimal point ('1.43'), not a comma" if comma else ""))
+        if values.size == 0:
+            raise ParameterError(f"path {str(path)!r}: column {header!r} must hold finite numbers, and it has no rows")
+        if not np.all(np.isfinite(values)):
+            row = int(np.flatnonzero(~np.isfinite(values))[0])
+            text = str(raw[header].iloc[row])
+            hint = (f": write a decimal point ({text.replace(',', '.')!r}), not a comma" if "," in text  # quoted '1,43'
+                    else "")
+            raise ParameterError(f"path {str(path)!r}: column {header!r} must hold finite numbers in every row, "
+                                 f"got {text!r} in data row {row + 1}{hint}")
         table[name] = to_si(values, header, unit, target)
     frame = pd.DataFrame(table)
     frame.attrs["units"] = dict(wanted)
