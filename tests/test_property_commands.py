@@ -24,6 +24,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
 import pytest
 import typer
 from hypothesis import HealthCheck, Phase, event, example, given, settings
@@ -227,8 +228,6 @@ def check_plans(probe: Probe, outcome: Outcome) -> None:
 def check_arguments(reached: Reached, outcome: Outcome) -> None:
     """The statics or dynamics reached with finite SI arguments: dt > 0, a finite rod, joint strengths > 0 (inf:
     unbreakable, never NaN), lambda >= 0."""
-    import numpy as np
-
     context = f"rodbreak {' '.join(outcome.args)}"
     given = reached.given
     if reached.stage == "dynamics":
