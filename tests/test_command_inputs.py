@@ -405,3 +405,38 @@ def test_calibrate_output_is_checked_before_the_trials_statics(rodbreak, no_stat
     folder.mkdir()
     (folder / "trials_kappa.csv").write_text("mine\n")
     refused(quick(rodbreak, "calibrate", "--trials", trials, "--output", folder), "--output", "trials_kappa.csv")
+
+
+# --- every refusal names the option as typed, also for extreme values ---------------------------
+
+@pytest.mark.parametrize("args, names", [
+    (("run", "--end-distance", "18cm", "--dt", "1s"), ("--dt must be <=",)),
+    (("run", "--end-distance", "18cm", "--dt", "0"), ("--dt must be > 0",)),
+    (("run", "--critical-stress", "0Pa"), ("--critical-stress must be > 0",)),
+    (("run", "--end-distance", "18cm", "--min-fragment-length", "50m"), ("--min-fragment-length must be in",)),
+    # a subnormal lambda or speed: infinite counts, refused by the plan (was an OverflowError)
+    (("run", "--end-distance", "18cm", "--min-fragment-length", "1e-310m"), ("raise --min-fragment-length",)),
+    (("converge", "--end-distance", "18cm", "--min-fragment-length", "1e-310m"), ("raise --min-fragment-length",)),
+    (("impact", "--speed", "1e-310m/s"), ("raise --speed",)),
+    (("impact", "--elements", "1"), ("--elements must be 'auto' or an integer in [2, 20000]",)),
+    (("reproduce", "--out", "{file}"), ("--out", "is a file, not a folder")),
+    (("reproduce", "--out", "{tmp}/r", "--scheduler", "junk"), ("--scheduler must be a Dask address",)),
+    (("quench", "--out", "{tmp}/q", "--scheduler", "tcp://127.0.0.1:1"), ("--scheduler: cannot reach",)),
+])
+def test_extreme_values_are_refused_naming_the_option(rodbreak, tmp_path, args, names):
+    file = tmp_path / "a-file"
+    file.write_text("mine\n")
+    args = [a.replace("{tmp}", str(tmp_path)).replace("{file}", str(file)) for a in args]
+    refused(quick(rodbreak, *args), *names)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a-file"] and file.read_text() == "mine\n"
+
+
+@pytest.mark.parametrize("name, text, fragment", [
+    ("trials", "end_distance [cm],twist [deg],fragments\n18,0,2.5\n", "column 'fragments' must hold whole numbers"),
+    ("strengths", "strength [MPa]\n19\n20\n", "must hold at least 3 strengths"),
+    ("strengths", "strength [m]\n19\n20\n21\n", "must have units of"),
+])
+def test_a_bench_files_errors_name_its_option_and_file(rodbreak, tmp_path, name, text, fragment):
+    path = tmp_path / f"{name}.csv"
+    path.write_text(text)
+    refused(quick(rodbreak, "calibrate", f"--{name}", path), f"--{name} {str(path)!r}: ", fragment)

@@ -217,7 +217,7 @@ def test_results_state_their_resolution_and_a_coarse_mesh_warns():
         resolve(MAT, 0.03, 400, dt=1e-6)
     with pytest.raises(rb.ParameterError, match="n_elements must be 'auto' or an integer"):
         resolve(MAT, 0.03, "many")
-    with pytest.raises(rb.ParameterError, match="crack_speed and incubation_time apply"):
+    with pytest.raises(rb.ParameterError, match=r"crack_speed and incubation_time \(--crack-speed, --incubation-time\) apply"):
         FractureModel("paper", incubation_time=1e-6)
     with pytest.raises(rb.ParameterError, match="fracture_model must be one of"):
         fracture_model("gentle")

@@ -56,6 +56,8 @@ def auto_elements(material: Material, min_fragment_length: float, model: Fractur
     need = max(MIN_ELEMENTS, material.length * EDGES_PER_WAVELENGTH / wavelength)
     if min_fragment_length > 0.0:
         need = max(need, material.length * EDGES_PER_LAMBDA / min_fragment_length)
+    if not need < MAX_ELEMENTS:  # (a lambda of 1e-310 m: an infinite need) the finest mesh allowed
+        return MAX_ELEMENTS
     n = int(math.ceil(need - 1e-9))
     return min(n + (n % 2), MAX_ELEMENTS)
 

@@ -128,19 +128,29 @@ class RunPlan:
         return (self.n_steps + self.companion_steps) * self.n_vertices * SECONDS_PER_VERTEX_STEP
 
 
+#: the count a plan takes for a number of steps, samples or slots too large for an integer
+#: (a duration of 1e-310 m/s's impact, infinite): more than any limit, so that the plan is refused
+COUNT_CAP = 2 ** 62
+
+
+def count_of(value: float) -> int:
+    """round(value) as an int, COUNT_CAP for a non-finite or larger value."""
+    return int(round(value)) if value < COUNT_CAP else COUNT_CAP
+
+
 def steps_of(duration: float, dt: float) -> int:
     """Time steps of a run of duration [s] in steps of dt [s] (as the runs count them)."""
-    return int(round(duration / dt))
+    return count_of(duration / dt)
 
 
 def sample_every(sample_interval: float | None, dt: float) -> int:
     """Steps between two samples of the history: sample_interval [s] / dt [s] (None: every step)."""
-    return 1 if sample_interval is None else max(1, int(round(sample_interval / dt)))
+    return 1 if sample_interval is None else max(1, count_of(sample_interval / dt))
 
 
 def window_slots(incubation_time: float, dt: float) -> int:
     """Slots per vertex of the incubation-time average: incubation_time / dt [s / s], at least 1."""
-    return max(1, int(round(incubation_time / dt)))
+    return max(1, count_of(incubation_time / dt))
 
 
 def companion_every(n_steps: int, n_vertices: int, slots: int) -> int:
@@ -159,7 +169,8 @@ def most_cracks(length: float, n_vertices: int, min_fragment_length: float) -> i
     joints = max(0, n_vertices - 2)
     if min_fragment_length <= 0.0:
         return joints
-    return min(joints, max(0, int(math.floor(length / min_fragment_length * (1 + 1e-9))) - 1))
+    pieces = length / min_fragment_length * (1 + 1e-9)
+    return joints if not pieces < joints + 1 else max(0, int(math.floor(pieces)) - 1)
 
 
 def cascade_plan(material, n_vertices: int, dt: float, duration: float, sample_interval: float | None,
@@ -177,7 +188,7 @@ def cascade_plan(material, n_vertices: int, dt: float, duration: float, sample_i
     companion = companion_samples = 0
     if measure_C:
         edge = material.length / max(1, n_vertices - 1)
-        wave = min_fragment_length if min_fragment_length > 0 else 2.0 * edge
+        wave = max(min_fragment_length, 2.0 * edge)  # no wave on the mesh is shorter than two edges
         companion = max(1, steps_of(bending_packet_time(material, wave, material.length), dt))
         companion_samples = companion // companion_every(companion, n_vertices, slots) + 1
     return RunPlan(what, int(n_vertices), cracks, float(dt), float(duration), n_steps,

@@ -4,12 +4,14 @@ headers), with propagated uncertainties, and measured fracture trials mapped to 
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Optional
 
 import typer
 
-from ..material import preset
+from ..material import ParameterError, preset
 from ..units import UserError, parse_quantity
 from .option_names import named_options
 from .output import emit
@@ -72,23 +74,23 @@ def calibrate(
         check_calibration_folder(output, trials is not None)
     base = preset(material)
     rod_length = base.length if length is None else parse_quantity(length, "length", "--length")
-    with file_option("--calipers"):
+    with file_option("--calipers", calipers):
         radius = cal.radius_from_csv(calipers) if calipers else base.radius
     r_value = float(radius)
     r_error = radius.stderr if isinstance(radius, cal.Estimate) else 0.0
-    with file_option("--weighing"):
+    with file_option("--weighing", weighing):
         density = cal.density_from_csv(weighing, r_value, r_error) if weighing else base.density
-    with file_option("--buckling"):
+    with file_option("--buckling", buckling):
         youngs = (cal.buckling_from_csv(buckling, r_value, r_error, end_conditions or "pinned-pinned") if buckling
                   else base.youngs_modulus)
     if (pendulum is not None or decay is not None) and inertia is None:
         raise UserError("--inertia is required with --pendulum or --decay (e.g. '2e-6 kg*m^2')")
     i0 = parse_quantity(inertia, "moment_of_inertia", "--inertia") if inertia else None
     i0_err = parse_quantity(inertia_error, "moment_of_inertia", "--inertia-error") if inertia_error else 0.0
-    with file_option("--pendulum"):
+    with file_option("--pendulum", pendulum):
         moduli = ({"shear_modulus": cal.pendulum_from_csv(pendulum, i0, r_value, i0_err, r_error)}
                   if pendulum else {"poisson_ratio": base.poisson_ratio})
-    with file_option("--decay"):
+    with file_option("--decay", decay):
         damping = (decay_damping(decay, decay_length, i0, float(density), r_value) if decay
                    else base.twist_damping)
     calibration = cal.calibrate_material(rod_length, radius, density, youngs, twist_damping=damping,
@@ -97,7 +99,7 @@ def calibrate(
     table = calibration.table()
     payload = {"constants": {name: {"value": float(row["value"]), "stderr": float(row["stderr"]),
                                     "unit": row["unit"]} for name, row in table.iterrows()}}
-    with feedback_for(ctx, as_json) as feedback, file_option("--trials"):
+    with feedback_for(ctx, as_json) as feedback, file_option("--trials", trials):
         if trials:
             note_compiling(feedback)
         mapped = cal.import_trials(trials, calibration.material) if trials else None
@@ -105,7 +107,7 @@ def calibrate(
         payload["trials"] = mapped.to_dict(orient="records")
     weibull = None
     if strengths:
-        with file_option("--strengths"):
+        with file_option("--strengths", strengths):
             weibull = cal.strengths_from_csv(strengths, strength_reference(strengths, strength_length, rod_length))
         payload["weibull"] = weibull.summary()
     if output:
@@ -147,9 +149,18 @@ def strength_reference(strengths: Path, strength_length: str | None, rod_length:
     return value
 
 
-def file_option(option: str):
-    """A bench file's ParameterErrors that name its 'path' (or the end conditions) as UserErrors naming its option."""
-    return named_options({"path": option, "end_conditions": "--end-conditions"})
+@contextmanager
+def file_option(option: str, path) -> Iterator[None]:
+    """A bench file's ParameterErrors as UserErrors naming its option: one that names its 'path' (or
+    the end conditions) with the option in its place, any other (a column, a row) after the option and
+    the file (path None: no file given, nothing to name)."""
+    try:
+        with named_options({"path": option, "end_conditions": "--end-conditions"}):
+            yield
+    except ParameterError as err:
+        if path is None or str(err).startswith("--"):  # no file, or an option's own message
+            raise
+        raise UserError(f"{option} {str(path)!r}: {err}") from None
 
 
 def refuse_unused(*pairs: tuple) -> None:

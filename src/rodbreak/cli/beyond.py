@@ -190,14 +190,13 @@ def impact(
 
     Over several speeds (--out) the fragment length and the measured buckling wavelength are fitted as power laws of V, to compare with Gladden et al.'s -1/2.
     JSON keys (README): one speed: n_fragments, measured_buckling_wavelength_m, impact_stress_pa, ...; several: exponent, wavelength_exponent, ..."""
-    from ..resolution import parse_elements
     from .studies import at_least_one
 
     check_figure_path(figure)
     speeds = parse_range(speed, "speed", "--speed")
     settings = {"drive": drive, "min_fragment_length": impact_min_fragment_length(material, min_fragment_length),
                 "imperfection": parse_quantity(imperfection, "length", "--imperfection"),
-                "fracture_model": fracture_model, "n_elements": parse_elements(elements), "material": material}
+                "fracture_model": fracture_model, "n_elements": impact_elements(elements), "material": material}
     check_impact_options(settings)
     if duration is not None:
         settings["duration"] = positive_quantity(duration, "time", "--duration")
@@ -214,6 +213,14 @@ def impact(
 def window_option(text: str | None) -> dict:
     """{'cascade_window': [s]} of a --cascade-window given, {} without one."""
     return {} if text is None else {"cascade_window": positive_quantity(text, "time", "--cascade-window")}
+
+
+def impact_elements(text: str) -> int | str:
+    """--elements of an impact: 'auto' or an integer in [2, MAX_ELEMENTS]; UserError naming it."""
+    from ..resolution import parse_elements
+
+    with named_options():
+        return parse_elements(text)
 
 
 def impact_min_fragment_length(material: str, text: str) -> float:

@@ -152,7 +152,8 @@ def run_experiment(settings: dict, progress: Callable[[float, float], None] | No
     whether it takes one)."""
     from ..cascade import predict, replay
 
-    mat = material_from(settings)
+    with named_options():  # the material's own checks (critical_stress, min_fragment_length) name the options
+        mat = material_from(settings)
     options = {"duration": settings["duration"], "cascade_window": settings["cascade-window"], "dt": settings["dt"],
                "sample_interval": settings["sample-interval"], "seed": settings["seed"],
                "strength_disorder": settings["strength-disorder"],

@@ -19,7 +19,10 @@ COMMON_OPTION_NAMES = {"sigma_c": "--critical-stress", "critical_stress": "--cri
                        "criterion": "--criterion", "crack_speed": "--crack-speed",
                        "incubation_time": "--incubation-time", "length": "--length", "radius": "--radius",
                        "density": "--density", "youngs_modulus": "--youngs-modulus",
-                       "poisson_ratio": "--poisson-ratio", "twist_damping": "--twist-damping"}
+                       "poisson_ratio": "--poisson-ratio", "twist_damping": "--twist-damping",
+                       "dt": "--dt", "sample_interval": "--sample-interval", "seed": "--seed",
+                       "strength_disorder": "--strength-disorder", "weibull_modulus": "--weibull-modulus",
+                       "shape_disorder": "--shape-disorder"}
 
 
 def option_message(text: str, names: Mapping[str, str]) -> str | None:

@@ -81,7 +81,11 @@ def output_folder(text: str, option: str = "--out") -> Path:
     current directory, which the user did not name)."""
     if not text.strip():
         raise UserError(f"{option} must name a folder, got {shown(text)}; give '.' for the current directory")
-    return Path(text)
+    folder = Path(text)
+    if folder.exists() and not folder.is_dir():
+        raise UserError(f"{option} {text} is a file, not a folder: give a new folder, or the one of an earlier "
+                        "run to resume it")
+    return folder
 
 
 def check_where_options(workers: int | None, scheduler: str | None, point_bytes: float = 0.0) -> int | None:
@@ -89,10 +93,16 @@ def check_where_options(workers: int | None, scheduler: str | None, point_bytes:
     (a Dask address that answers), checked before any output or folder: the workers to run
     (sweep.check_where)."""
     from ..sweep import check_where
+    from ..sweep.cluster import SchedulerError
 
     if workers is not None and workers < 1:
         raise UserError(f"--workers must be an integer >= 1 (1: in this process; default: all cores), got {workers}")
-    return check_where(workers, scheduler, point_bytes, "--workers")
+    try:
+        return check_where(workers, scheduler, point_bytes, "--workers")
+    except SchedulerError as err:  # a wrong address, or one that does not answer
+        message = str(err)
+        raise UserError("--scheduler" + message[len("scheduler"):] if message.startswith("scheduler ")
+                        else f"--scheduler: {message}") from None
 
 
 def saved_on_stop(out: Path, patterns: Sequence[str] = (".",)) -> AbstractContextManager[None]:
