@@ -100,7 +100,7 @@ def test_run_replay_feynman_and_binary(run_json):
     for key in ("n_fragments", "fragment_lengths_m", "events", "kappa_c_per_m", "sigma_c_pa", "C"):
         assert key in weak
     assert all({"time_s", "position_m", "stress_pa"} <= set(e) for e in weak["events"])
-    assert weak["n_fragments"] > 2
+    assert weak["n_fragments"] > 2 and weak["mode"] == "replay"   # sigma_c_pa is then an output
     assert sum(weak["fragment_lengths_m"]) == pytest.approx(0.24)
     # twisted by 300 degrees, the rod breaks barely bent (D = 22.1 cm at sigma_c = 19 MPa) and in two
     strong = run_json("run", "--twist", "300deg", "--end-distance", "22.1cm", "--min-fragment-length", "3.6cm")
@@ -115,6 +115,7 @@ def test_run_predict_with_config_and_outputs(run_json, tmp_path):
     out = tmp_path / "run"
     summary = run_json("run", "--config", config, "--output", out, "--movie")
     assert summary["n_fragments"] == 2 and summary["sigma_c_pa"] == pytest.approx(1.9e7)
+    assert summary["mode"] == "predict"
     names = {Path(f).name for f in summary["files"]}
     assert {"summary.json", "trajectory.h5", "cascade.vtkhdf", "cascade.mp4", "cascade.gif"} <= names
     from rodbreak import io

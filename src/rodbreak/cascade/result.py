@@ -169,9 +169,9 @@ class CascadeResult(History):
         return float(sum(e.released_energy for e in self.events))
 
     def summary(self) -> dict:
-        """JSON-ready summary: n_fragments, fragment_lengths_m, events, late_fractures, cascade_window_s,
-        kappa_c_per_m, sigma_c_pa, C."""
-        return {"n_fragments": self.n_fragments,
+        """JSON-ready summary: mode, n_fragments, fragment_lengths_m, events, late_fractures,
+        cascade_window_s, kappa_c_per_m, sigma_c_pa, C."""
+        return {"mode": self.settings.get("mode"), "n_fragments": self.n_fragments,
                 "fragment_lengths_m": [float(x) for x in self.fragment_lengths],
                 "events": [e.as_dict() for e in self.events],
                 "late_fractures": [e.as_dict() for e in self.late_fractures],
