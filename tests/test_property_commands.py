@@ -32,8 +32,9 @@ from hypothesis import strategies as st
 
 from rodbreak import cli, resources
 
-#: hypothesis examples of each property: more in the slow set
-EXAMPLES = 100 if os.environ.get("RODBREAK_SLOW") == "1" else 10
+#: hypothesis examples of each property (besides its explicit rows): more in the slow set; the default
+#: run keeps a few per property to stay within its time budget
+EXAMPLES = 100 if os.environ.get("RODBREAK_SLOW") == "1" else 6
 #: seconds any one command may take before it refuses or reaches its work
 TIME_LIMIT = 5.0
 #: a drawn text that must be refused whatever the command (decimal comma, wrong unit)
