@@ -63,7 +63,9 @@ def test_the_twist_protocol_counts_what_it_counted_before():
     assert r.n_fragments == len(r.events) + 1 == 4
 
 
-def test_a_twist_run_that_goes_on_reports_its_late_cracks_apart():
+def test_a_twist_run_that_goes_on_reports_its_late_cracks_apart(tmp_path):
+    from rodbreak import io
+
     kwargs = dict(min_fragment_length=0.036, freeze_fragments=False, **PAPER)
     stopped = rb.replay(MAT, 0.18, 0.0, **kwargs)
     going_on = rb.replay(MAT, 0.18, 0.0, duration=2e-2, **kwargs)
@@ -74,6 +76,9 @@ def test_a_twist_run_that_goes_on_reports_its_late_cracks_apart():
     summary = going_on.summary()
     assert summary["n_fragments"] == 4 and len(summary["late_fractures"]) == len(going_on.late_fractures)
     json.dumps(summary, allow_nan=False)
+    back = io.load_trajectory(io.save_trajectory(going_on, tmp_path / "t.h5"))   # the file keeps them apart
+    assert back.events == going_on.events and back.late_fractures == going_on.late_fractures
+    assert back.n_fragments == going_on.n_fragments
 
 
 def test_a_shorter_window_counts_fewer_cracks_and_their_pieces_tile_the_rod():

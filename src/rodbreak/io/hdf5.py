@@ -20,7 +20,7 @@ from .files import atomic_hdf5
 
 FORMAT = "rodbreak-trajectory"
 
-FORMAT_VERSION = 2  # 2: events carry the link their crack became
+FORMAT_VERSION = 3  # 2: events carry the link their crack became; 3: a late_fractures table
 
 #: Sampled histories stored as datasets, with their units.
 HISTORY_UNITS = {"times": "s", "positions": "m", "twist": "rad", "curvature": "1/m",
@@ -195,6 +195,8 @@ def save_trajectory(result, path, *, seed: int | None = None, attrs: dict | None
         _dataset(h5, "fragment_lengths", fragments, STATIC_UNITS["fragment_lengths"], None)
         table = h5.create_dataset("events", data=_event_table(events))
         table.attrs["units"] = list(EVENT_UNITS)
+        late = h5.create_dataset("late_fractures", data=_event_table(getattr(result, "late_fractures", None) or []))
+        late.attrs["units"] = list(EVENT_UNITS)  # the cracks after the cascade window, where the run went on
         material_group = h5.create_group("material")
         _write_attrs(material_group, {f.name: getattr(material, f.name)
                                       for f in dataclasses.fields(material)})
@@ -227,6 +229,7 @@ class Trajectory(History):
     final: object
     initial: object | None = None
     extra: dict = field(default_factory=dict)
+    late_fractures: list = field(default_factory=list)
 
     @property
     def version(self) -> str:
@@ -286,6 +289,10 @@ def load_trajectory(path) -> Trajectory:
                                 float(r["critical_stress"]), int(r["piece"]),
                                 float(r["released_energy"]), int(link))
                   for r, link in zip(table, links)]
+        late = [FractureEvent(float(r["time"]), float(r["position"]), float(r["stress"]),
+                              float(r["critical_stress"]), int(r["piece"]), float(r["released_energy"]),
+                              int(r["link"]))
+                for r in (h5["late_fractures"][()] if "late_fractures" in h5 else [])]
         return Trajectory(
             kind=attrs["kind"], stress=arrays.pop("stress", None), **arrays,
             energy_names=tuple(str(n) for n in h5["energies"].attrs["columns"]),
@@ -294,5 +301,5 @@ def load_trajectory(path) -> Trajectory:
             material=material, settings=_read_attrs(h5["settings"]), attrs=attrs,
             final=_read_rod(h5["final"], material),
             initial=_read_rod(h5["initial"], material) if "initial" in h5 else None,
-            extra={k: v for k, v in attrs.items() if k not in RESERVED_ATTRS})
+            extra={k: v for k, v in attrs.items() if k not in RESERVED_ATTRS}, late_fractures=late)
 
