@@ -136,7 +136,9 @@ CONVERGE_SETTINGS = {
     "crack-speed": CASCADE_SETTINGS["crack-speed"],
     "incubation-time": CASCADE_SETTINGS["incubation-time"],
     "criterion": CASCADE_SETTINGS["criterion"],
-    "duration": CASCADE_SETTINGS["duration"],
+    "duration": replace(CASCADE_SETTINGS["duration"], help=(
+        "time limit of each level's cascade, e.g. 1ms; the levels compare the cracks within the 2 ms "
+        "cascade window after the first")),
     **MATERIAL_SETTINGS,
     "critical-stress": replace(MATERIAL_SETTINGS["critical-stress"], help=PREDICT_HELP),
 }
