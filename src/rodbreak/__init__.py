@@ -3,20 +3,29 @@
 The path of one experiment: Material -> Rod -> statics (equilibrium at end distance D and
 twist Tw) -> first fracture -> cascade (damped Kirchhoff dynamics + fracture rule) -> result
 -> analysis. The names below are the public entry points; the modules hold the rest.
+
+They are imported on first use (PEP 562, rodbreak.lazy), so that `import rodbreak` and the command
+line's start do not pay for scipy, pandas, pint and numba's kernels: ``rodbreak.Rod``, ``from
+rodbreak import simulate`` and ``rodbreak.statics`` (any submodule) load what they name.
 """
 
-from .material import Material, ParameterError, spaghetti, preset
-from .rod import Rod
-from .boundary import Clamped, Hinged, Pinned, Free
-from .dynamics import simulate, simulate_many, SimulationError, DynamicsResult, stable_time_step
-from .statics import equilibrium, loading_path, fracture_end_distance, StaticsError, Equilibrium
-from .cascade import replay, predict, run_cascade, CascadeResult, FractureEvent
-from .protocols import Quench, Release, run_point
+from .lazy import lazy_exports
 
 __version__ = "0.1.0"
 
-__all__ = ["Material", "ParameterError", "spaghetti", "preset", "Rod", "Clamped", "Hinged",
-           "Pinned", "Free", "simulate", "simulate_many", "SimulationError", "DynamicsResult", "stable_time_step",
-           "equilibrium", "loading_path", "fracture_end_distance", "StaticsError", "Equilibrium",
-           "replay", "predict", "run_cascade", "CascadeResult", "FractureEvent",
-           "Quench", "Release", "run_point", "__version__"]
+#: each public name and the module that defines it
+_ORIGINS = {
+    **dict.fromkeys(("Material", "ParameterError", "spaghetti", "preset"), ".material"),
+    "Rod": ".rod",
+    **dict.fromkeys(("Clamped", "Hinged", "Pinned", "Free"), ".boundary"),
+    **dict.fromkeys(("simulate", "simulate_many", "SimulationError", "DynamicsResult", "stable_time_step"),
+                    ".dynamics"),
+    **dict.fromkeys(("equilibrium", "loading_path", "fracture_end_distance", "StaticsError", "Equilibrium"),
+                    ".statics"),
+    **dict.fromkeys(("replay", "predict", "run_cascade", "CascadeResult", "FractureEvent"), ".cascade"),
+    **dict.fromkeys(("Quench", "Release", "run_point"), ".protocols"),
+}
+
+__all__ = [*_ORIGINS, "__version__"]
+
+__getattr__, __dir__ = lazy_exports(__name__, _ORIGINS)

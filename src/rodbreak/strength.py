@@ -16,9 +16,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.differentiate import hessian
-from scipy.optimize import minimize
-from uncertainties import correlated_values, umath
 
 from .material import ParameterError, require_positive
 
@@ -125,6 +122,10 @@ def fit_weibull(strengths, lengths=None, reference_length: float | None = None) 
     lengths (n,) [m] (default all the same, reference_length 1 m unless given; with several
     lengths the size effect is fitted too, reference_length defaulting to their median);
     standard errors and their correlation from the inverse observed information."""
+    from scipy.differentiate import hessian  # (here: a cascade's strengths need neither, 0.3 s)
+    from scipy.optimize import minimize
+    from uncertainties import correlated_values, umath
+
     stress = np.asarray(strengths, dtype=float).ravel()
     if stress.size < 3 or not np.all(np.isfinite(stress) & (stress > 0)):
         raise ParameterError(f"strengths must be >= 3 finite values > 0 Pa, got {stress.size} values")

@@ -17,10 +17,12 @@ import re
 import tokenize
 from functools import lru_cache
 from io import BytesIO
-
-import pint
+from typing import TYPE_CHECKING
 
 from .material import ParameterError
+
+if TYPE_CHECKING:  # pint itself is imported where it is used (0.5 s with its registry)
+    import pint
 
 #: longest quantity text (characters) and number literal (characters) accepted
 MAX_TEXT = 200
@@ -62,6 +64,8 @@ class UserError(Exception):
 @lru_cache(maxsize=1)
 def registry() -> pint.UnitRegistry:
     """The package's one pint registry (degrees and radians as angles), made on first use."""
+    import pint
+
     return pint.UnitRegistry()
 
 
@@ -353,6 +357,8 @@ def _parse_text(raw: str, kind: str, name: str, expected: str) -> tuple[float, b
     text = raw.strip()
     if not text:
         raise ParameterError(f"{expected}, got an empty value")
+    import pint
+
     ureg = registry()
     check_expression(text, name, ureg)
     try:

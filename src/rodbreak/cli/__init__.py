@@ -16,14 +16,19 @@ reproduce) and beyond (release, impact). A sweep's TOML config is read by rodbre
 output folders are written by rodbreak.io.folders, and work is planned by rodbreak.resources.
 """
 
-from ..sweep.config import sweep_points
+from ..lazy import lazy_exports
 from ..units import UserError
 from .entry import Options, app, main
-from .experiment import run_experiment, write_run_outputs
-from .output import emit
-from .settings import (CASCADE_SETTINGS, CONVERGE_SETTINGS, MATERIAL_SETTINGS, RUN_SETTINGS, SHAPE_SETTINGS,
-                       Setting, convert, load_config, material_from, model_from, resolve)
+
+#: the names this package re-exports from its modules, imported on first use (rodbreak.lazy)
+_ORIGINS = {"sweep_points": "..sweep.config", "run_experiment": ".experiment", "write_run_outputs": ".experiment",
+            "emit": ".output",
+            **dict.fromkeys(("CASCADE_SETTINGS", "CONVERGE_SETTINGS", "MATERIAL_SETTINGS", "RUN_SETTINGS",
+                             "SHAPE_SETTINGS", "Setting", "convert", "load_config", "material_from", "model_from",
+                             "resolve"), ".settings")}
 
 __all__ = ["app", "main", "Options", "UserError", "Setting", "resolve", "convert", "load_config", "emit",
            "sweep_points", "run_experiment", "write_run_outputs", "material_from", "model_from",
            "MATERIAL_SETTINGS", "CASCADE_SETTINGS", "RUN_SETTINGS", "SHAPE_SETTINGS", "CONVERGE_SETTINGS"]
+
+__getattr__, __dir__ = lazy_exports(__name__, _ORIGINS)

@@ -111,16 +111,13 @@ def _one_line_warning(message, category, filename, lineno, file=None, line=None)
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; its exit code. Every failure is one line on stderr: the user's input
     (or a full disk) exit code 2, the unexpected 1, Ctrl-C 130 and SIGTERM 143 (module docstring)."""
-    from ..dynamics import SimulationError
-    from ..statics import StaticsError
-
     options, argv = global_options(list(sys.argv[1:] if argv is None else argv))
     with stopping.sigterm_stops() as sigterm:
         try:
             with warnings.catch_warnings():
                 warnings.showwarning = _one_line_warning
                 code = app(args=argv, prog_name="rodbreak", standalone_mode=False, obj=options)
-        except (UserError, ParameterError, StaticsError, SimulationError) as exc:
+        except user_errors() as exc:  # (evaluated when an error arrives, after the command's imports)
             return _fail(str(exc), options.verbose)
         except OSError as exc:
             return _fail(os_error_text(exc), options.verbose)
@@ -142,6 +139,15 @@ def main(argv: list[str] | None = None) -> int:
     if code == stopping.SIGINT_EXIT:  # typer turns Ctrl-C (KeyboardInterrupt) into Exit(130) and returns its code
         return _stopped(sigterm)
     return int(code) if isinstance(code, int) else 0
+
+
+def user_errors() -> tuple[type[Exception], ...]:
+    """The errors shown as the user's (exit code 2): UserError, ParameterError and the statics' and
+    dynamics' errors where those modules are loaded (where they are not, none of theirs was raised:
+    importing them only to catch would cost --help 0.4 s)."""
+    loaded = ((sys.modules.get(module), name) for module, name in
+              (("rodbreak.statics.problem", "StaticsError"), ("rodbreak.dynamics", "SimulationError")))
+    return (UserError, ParameterError, *(getattr(module, name) for module, name in loaded if module is not None))
 
 
 def _usage_error(exc) -> int:

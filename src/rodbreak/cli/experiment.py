@@ -112,9 +112,11 @@ def run(
 
 def check_figure_path(figure: Path | None) -> None:
     """UserError, before any work, unless --figure names a .png, .pdf or .svg file."""
+    if figure is None:  # (no figure: no matplotlib, 0.5 s)
+        return
     from ..plots.drawing import FIGURE_SUFFIXES
 
-    if figure is not None and Path(figure).suffix.lower() not in FIGURE_SUFFIXES:
+    if Path(figure).suffix.lower() not in FIGURE_SUFFIXES:
         raise UserError(f"--figure must end in {', '.join(FIGURE_SUFFIXES[:-1])} or {FIGURE_SUFFIXES[-1]} "
                         f"(its format), got {str(figure)!r}")
 

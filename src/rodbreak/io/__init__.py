@@ -12,14 +12,21 @@ rodbreak did not write), hdf5 (trajectories), tables (CSV / Parquet), vtk (PolyD
 for ParaView).
 """
 
-from .files import atomic_path, atomic_write, dump_json, json_ready
-from .hdf5 import (EVENT_DTYPE, EVENT_UNITS, FORMAT, FORMAT_VERSION, HISTORY_UNITS, MATERIAL_UNITS,
-                   RESERVED_ATTRS, RESULT_SCALARS, ROD_ARRAYS, STATIC_UNITS, Trajectory,
-                   load_trajectory, save_trajectory)
-from .tables import TABLE_SUFFIXES, MissingExtra, read_table, unit_column, with_units, write_table
-from .vtk import (VTK_ARC_LENGTH, VTK_CURVATURE, VTK_PIECE, VTK_STRESS, VTK_TWIST_DENSITY, read_pvd,
-                  read_vtkhdf, read_vtkhdf_times, read_vtp, write_pvd, write_vtk_series, write_vtkhdf,
-                  write_vtp)
+from ..lazy import lazy_exports
+
+#: each name and its module, imported on first use (rodbreak.lazy): h5py and pandas load with the
+#: first HDF5 file or table
+_ORIGINS = {
+    **dict.fromkeys(("atomic_path", "atomic_write", "dump_json", "json_ready"), ".files"),
+    **dict.fromkeys(("EVENT_DTYPE", "EVENT_UNITS", "FORMAT", "FORMAT_VERSION", "HISTORY_UNITS", "MATERIAL_UNITS",
+                     "RESERVED_ATTRS", "RESULT_SCALARS", "ROD_ARRAYS", "STATIC_UNITS", "Trajectory",
+                     "load_trajectory", "save_trajectory"), ".hdf5"),
+    **dict.fromkeys(("TABLE_SUFFIXES", "MissingExtra", "read_table", "unit_column", "with_units", "write_table"),
+                    ".tables"),
+    **dict.fromkeys(("VTK_ARC_LENGTH", "VTK_CURVATURE", "VTK_PIECE", "VTK_STRESS", "VTK_TWIST_DENSITY", "read_pvd",
+                     "read_vtkhdf", "read_vtkhdf_times", "read_vtp", "write_pvd", "write_vtk_series",
+                     "write_vtkhdf", "write_vtp"), ".vtk"),
+}
 
 __all__ = ["atomic_path", "atomic_write", "dump_json", "json_ready", "EVENT_DTYPE", "EVENT_UNITS",
            "FORMAT", "FORMAT_VERSION", "HISTORY_UNITS", "MATERIAL_UNITS", "RESERVED_ATTRS",
@@ -28,3 +35,5 @@ __all__ = ["atomic_path", "atomic_write", "dump_json", "json_ready", "EVENT_DTYP
            "with_units", "write_table", "VTK_ARC_LENGTH", "VTK_CURVATURE", "VTK_PIECE", "VTK_STRESS",
            "VTK_TWIST_DENSITY", "read_pvd", "read_vtkhdf", "read_vtkhdf_times", "read_vtp",
            "write_pvd", "write_vtk_series", "write_vtkhdf", "write_vtp"]
+
+__getattr__, __dir__ = lazy_exports(__name__, _ORIGINS)

@@ -17,8 +17,6 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import IO, Iterator
 
-import numpy as np
-
 from ..material import ParameterError
 
 
@@ -188,6 +186,8 @@ def mp4_complete(path) -> bool:
 def json_ready(value):
     """A copy of nested dicts/lists/tuples with numpy scalars and arrays as Python values and
     non-finite floats as None, so that strict JSON (allow_nan=False) can hold it."""
+    import numpy as np
+
     if isinstance(value, dict):
         return {str(k): json_ready(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
