@@ -9,7 +9,8 @@ are both edges; it carries the curvature binormal kb[i] and the reference twist 
 Modules, bottom up: layout (constants), arrays (the named containers every compiled function
 takes, and their builders), frames (tangents, transport, curvature and twist density), elastic
 (each energy term with its gradient and Hessian), fracture (the criteria and the fracture rule),
-loop (the time loop).
+loop (the time loop); jit says how they are compiled (cached on disk; an inner kernel, such as
+verlet_step, record_sample or cross3, is callable only from other kernels).
 """
 
 from .arrays import (Boundary, Clock, Constants, FractureRule, Geometry, HistoryBuffers, Inertia,

@@ -40,9 +40,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from .frames import cross3, stage_twist
+from .jit import inner_kernel, kernel
 from .layout import E_BEND, E_STRETCH, E_TWIST, FAST
 
 #: Sub- and super-diagonals of the banded Hessian (a joint couples DOFs 4(i-1) .. 4(i+1)+2).
@@ -52,7 +52,7 @@ DOF_PER_VERTEX = 4
 
 # --- gradients: forces and torques ---------------------------------------------------------
 
-@njit(cache=True, fastmath=FAST)
+@inner_kernel(fastmath=FAST)
 def add_joint_moment(i, mx, my, mz, tmom, tangent, length, kb, force, torque):
     """Add the forces and torques of a generalised moment at joint i: (mx, my, mz) [J] conjugate to
     kb_i and tmom [J] conjugate to the joint's twist m_i, i.e. minus the gradient of m . kb_i + tmom m_i.
@@ -101,7 +101,7 @@ def add_joint_moment(i, mx, my, mz, tmom, tangent, length, kb, force, torque):
     force[i + 1, 2] -= gbz
 
 
-@njit(cache=True, fastmath=FAST)
+@kernel(fastmath=FAST)
 def internal_forces(geo, stiffness, bc, force, torque, energy):
     """Forces (M,3) [N] and torques (M-1,) [N m] of all elastic terms of a Geometry under a
     Boundary's stages; energy[2:5] gets stretch, bend, twist [J]. stiffness = (EA, EI, GJ).
@@ -209,7 +209,7 @@ def internal_forces(geo, stiffness, bc, force, torque, energy):
 
 # --- Hessians, term by term, and their assembly into the band -------------------------------
 
-@njit(cache=True)
+@inner_kernel()
 def cross_matrix(v, out):
     """[v]x (3, 3), the matrix with [v]x u = v x u, written into out."""
     out[0, 0] = 0.0
@@ -223,7 +223,7 @@ def cross_matrix(v, out):
     out[2, 2] = 0.0
 
 
-@njit(cache=True)
+@inner_kernel()
 def stretch_block(tangent, length, rest_length, ea, out):
     """dg_e/de (3, 3) [N/m] of the stretch energy of one edge (gradient EA (|e|/lbar - 1) t)."""
     strain = length / rest_length - 1.0
@@ -235,7 +235,7 @@ def stretch_block(tangent, length, rest_length, ea, out):
             out[p, q] = c_par * tt + c_perp * ((1.0 if p == q else 0.0) - tt)
 
 
-@njit(cache=True)
+@inner_kernel()
 def curvature_binormal_jacobian(a, b, kb, jac):
     """jac (3, 6) = dkb/d(a, b) for kb = 2 a x b / (|a||b| + a.b) [1/m]."""
     la = math.sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2])
@@ -253,7 +253,7 @@ def curvature_binormal_jacobian(a, b, kb, jac):
             jac[p, 3 + q] = (2.0 * cx[p, q] - kb[p] * (rb * b[q] + a[q])) / den
 
 
-@njit(cache=True)
+@inner_kernel()
 def bend_hessian(a, b, kb, cb, jac, out):
     """d^2/d(a, b)^2 (6, 6) [N/m] of cb |kb|^2 (cb = EI / l_i [N m]); jac = dkb/d(a, b) (3, 6)."""
     la = math.sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2])
@@ -304,7 +304,7 @@ def bend_hessian(a, b, kb, cb, jac, out):
             out[r, c] = cb * (2.0 * jj + 2.0 * s)
 
 
-@njit(cache=True)
+@inner_kernel()
 def twist_hessian(a, b, kb, m, ct, jac, out):
     """Jacobian (8, 8) of the gradient of ct m^2 over (a, b, theta_{i-1}, theta_i), ct = GJ / l_i [N m]."""
     la = math.sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2])
@@ -328,7 +328,7 @@ def twist_hessian(a, b, kb, m, ct, jac, out):
             out[3 + p, 3 + q] += cm * (jac[p, 3 + q] / (2.0 * lb) - kb[p] * b[q] / (2.0 * lb * lb * lb))
 
 
-@njit(cache=True)
+@inner_kernel()
 def joint_to_vertices(h_local, out):
     """Map a (8, 8) block over (a, b, theta_{i-1}, theta_i) to (11, 11) over
     (x_{i-1}, x_i, x_{i+1}, theta_{i-1}, theta_i) with a = x_i - x_{i-1}, b = x_{i+1} - x_i."""
@@ -349,7 +349,7 @@ def joint_to_vertices(h_local, out):
         out[10, c] = t[7, c]
 
 
-@njit(cache=True)
+@inner_kernel()
 def add_to_band(band, rows, block, n):
     """band[BANDWIDTH + rows[r] - rows[c], rows[c]] += block[r, c] for an (n, n) block."""
     for r in range(n):
@@ -357,7 +357,7 @@ def add_to_band(band, rows, block, n):
             band[BANDWIDTH + rows[r] - rows[c], rows[c]] += block[r, c]
 
 
-@njit(cache=True)
+@kernel()
 def assemble_hessian(geo, stiffness, stage_link, band):
     """Banded Hessian (2 BANDWIDTH + 1, 4M - 1) of stretch, bend, twist and stage energies of a
     Geometry (SI units; stages on the edges stage_link (S,))."""
@@ -422,7 +422,7 @@ def assemble_hessian(geo, stiffness, stage_link, band):
         band[BANDWIDTH, 4 * j + 3] += 2.0 * gj / rest_length[j]
 
 
-@njit(cache=True)
+@kernel()
 def interleave(vertex_values, link_values, out):
     """Pack (M, 3) vertex and (M-1,) link values into the DOF vector (4M - 1,)."""
     n = vertex_values.shape[0]
@@ -433,7 +433,7 @@ def interleave(vertex_values, link_values, out):
             out[4 * i + 3] = link_values[i]
 
 
-@njit(cache=True)
+@kernel()
 def deinterleave(dofs, vertex_values, link_values):
     """Unpack the DOF vector (4M - 1,) into (M, 3) vertex and (M-1,) link values."""
     n = vertex_values.shape[0]
@@ -444,7 +444,7 @@ def deinterleave(dofs, vertex_values, link_values):
             link_values[i] = dofs[4 * i + 3]
 
 
-@njit(cache=True)
+@kernel()
 def eliminate_dofs(band, fixed):
     """Replace the rows and columns of the fixed DOFs (K,) by those of the identity, in place."""
     n = band.shape[1]

@@ -17,10 +17,9 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
-
 from .elastic import add_joint_moment
 from .frames import joint_curvature_squared, joint_twist_density
+from .jit import kernel
 from .layout import E_BEND, E_TWIST, FAST
 
 NO_FRACTURE = -1
@@ -31,7 +30,7 @@ N_COH_REAL = 7
 COH_WORK, COH_LAST_Q, COH_LAST_SCALE = 0, 1, 2
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def stress_squared(code, kappa2, tw, E, mu, r):
     """Square of the effective stress [Pa^2] of criterion `code` (0 paper Eq. 2, 1 von Mises Eq. 4,
     2 principal Eq. 5, see fracture.py) for kappa^2 [1/m^2] and tw [rad/m]: the one place the
@@ -45,7 +44,7 @@ def stress_squared(code, kappa2, tw, E, mu, r):
     return r * r * (b2 + a2 + math.sqrt(a2) * math.sqrt(a2 + 2.0 * b2))
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def joint_stress_squared(code, i, kb, theta, ref_twist, inv_joint_length, E, mu, r):
     """Square of the effective stress [Pa^2] at joint i (arrays of a Geometry: a function called
     per joint takes arrays, not the whole Geometry, which would be copied at every call)."""
@@ -54,7 +53,7 @@ def joint_stress_squared(code, i, kb, theta, ref_twist, inv_joint_length, E, mu,
     return stress_squared(code, kappa2, tw, E, mu, r)
 
 
-@njit(cache=True)
+@kernel()
 def find_fracture(rule, geo):
     """(vertex, stress [Pa]) of the candidate joint most over its critical stress (FractureRule),
     or (NO_FRACTURE, 0) if every candidate is below it."""
@@ -74,7 +73,7 @@ def find_fracture(rule, geo):
     return best, math.sqrt(best_sq)
 
 
-@njit(cache=True)
+@kernel()
 def find_fracture_averaged(rule, geo, step):
     """As find_fracture, with the incubation-time criterion: the stress averaged over the last
     rule.ring.shape[1] checks (ring (M, n) holds them, ring_sum (M,) their sums; ring_info = (next
@@ -110,7 +109,7 @@ def find_fracture_averaged(rule, geo, step):
     return best, best_stress
 
 
-@njit(cache=True)
+@kernel()
 def release_scale(time, start, opening_time):
     """Fraction of the crack-start moments still carried at time [s]: 1/2 (1 + cos(pi (t - t0) / tau)), 0 after tau."""
     u = (time - start) / opening_time
@@ -121,7 +120,7 @@ def release_scale(time, start, opening_time):
     return 0.5 * (1.0 + math.cos(math.pi * u))
 
 
-@njit(cache=True, fastmath=FAST)
+@kernel(fastmath=FAST)
 def cohesive_forces(op, time, geo, stiffness, force, torque, energy, accumulate):
     """Replace the elastic moments of opening joints (Openings) by their decaying crack-start
     moments (forces, torques and energy[3:5] corrected in place); with accumulate, add the work

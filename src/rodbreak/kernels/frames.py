@@ -11,21 +11,20 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
-
+from .jit import inner_kernel, kernel
 from .layout import FAST
 
 #: largest tangent of a reference-twist change per update taken by its series (update_frames)
 SMALL_TURN = 1e-2
 
 
-@njit(cache=True, fastmath=FAST)
+@inner_kernel(fastmath=FAST)
 def cross3(ax, ay, az, bx, by, bz):
     """Cross product of two 3-vectors given by components."""
     return ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
 
 
-@njit(cache=True, fastmath=FAST)
+@kernel(fastmath=FAST)
 def transport(ux, uy, uz, ax, ay, az, bx, by, bz):
     """Parallel transport of u from unit tangent a to unit tangent b (the rotation about a x b):
     R u = c u + k x u + (k . u) k / (1 + c), k = a x b, c = a . b (no square root)."""
@@ -36,7 +35,7 @@ def transport(ux, uy, uz, ax, ay, az, bx, by, bz):
     return c * ux + wx + f * kx, c * uy + wy + f * ky, c * uz + wz + f * kz
 
 
-@njit(cache=True, fastmath=FAST, inline="always")
+@kernel(fastmath=FAST, inline="always")
 def transport_normal(ux, uy, uz, ax, ay, az, bx, by, bz):
     """transport for u normal to a: R u = u - (u . b) (a + b) / (1 + a . b), the rotation about
     a x b taking a to b (it keeps |u| and makes R u normal to b; two dot products, no cross)."""
@@ -44,14 +43,14 @@ def transport_normal(ux, uy, uz, ax, ay, az, bx, by, bz):
     return ux - f * (ax + bx), uy - f * (ay + by), uz - f * (az + bz)
 
 
-@njit(cache=True, fastmath=FAST)
+@inner_kernel(fastmath=FAST)
 def signed_angle(ux, uy, uz, wx, wy, wz, tx, ty, tz):
     """Angle from u to w about the axis t [rad], in (-pi, pi]."""
     cx, cy, cz = cross3(ux, uy, uz, wx, wy, wz)
     return math.atan2(cx * tx + cy * ty + cz * tz, ux * wx + uy * wy + uz * wz)
 
 
-@njit(cache=True)
+@inner_kernel()
 def wrap_near(angle, reference):
     """angle + 2 pi k closest to reference [rad]."""
     diff = angle - reference
@@ -62,13 +61,13 @@ def wrap_near(angle, reference):
     return reference + diff
 
 
-@njit(cache=True)
+@inner_kernel()
 def joint_on(link_on, i):
     """True if vertex i joins two material edges."""
     return i >= 1 and i < link_on.shape[0] and link_on[i - 1] and link_on[i]
 
 
-@njit(cache=True, fastmath=FAST)
+@kernel(fastmath=FAST)
 def update_frames(geo):
     """Recompute tangents (M-1,3), lengths and their inverses from x, time-parallel-transport d1,
     then kb and ref_twist at joints (Geometry, in place).
@@ -139,7 +138,7 @@ def update_frames(geo):
         ref_cos[i], ref_sin[i] = cos_phi, sin_phi
 
 
-@njit(cache=True)
+@kernel()
 def stage_offset(axis, d1, tangent, j):
     """Angle from the stage axis (projected normal to edge j) to d1[j] about t[j] [rad]."""
     tx, ty, tz = tangent[j, 0], tangent[j, 1], tangent[j, 2]
@@ -148,14 +147,14 @@ def stage_offset(axis, d1, tangent, j):
     return signed_angle(ax, ay, az, d1[j, 0], d1[j, 1], d1[j, 2], tx, ty, tz)
 
 
-@njit(cache=True)
+@inner_kernel()
 def stage_twist(theta, d1, tangent, stage_link, stage_axis, stage_angle, s):
     """Twist psi of stage s: material angle of its edge minus the stage angle [rad]."""
     j = stage_link[s]
     return theta[j] + stage_offset(stage_axis[s], d1, tangent, j) - stage_angle[s]
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def joint_curvature_squared(i, kb, inv_joint_length):
     """Square of the curvature at joint i, (2 |kb_i| / (lbar_{i-1} + lbar_i))^2 [1/m^2]
     (inv_joint_length of a Geometry)."""
@@ -163,19 +162,19 @@ def joint_curvature_squared(i, kb, inv_joint_length):
     return (kb[i, 0] ** 2 + kb[i, 1] ** 2 + kb[i, 2] ** 2) * (inv * inv)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def joint_curvature(i, kb, inv_joint_length):
     """Curvature at joint i, 2 |kb_i| / (lbar_{i-1} + lbar_i) [1/m]."""
     return math.sqrt(joint_curvature_squared(i, kb, inv_joint_length))
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def joint_twist_density(i, theta, ref_twist, inv_joint_length):
     """Twist density at joint i, 2 m_i / (lbar_{i-1} + lbar_i) [rad/m], m_i = theta_i - theta_{i-1} + ref_twist_i."""
     return 2.0 * (theta[i] - theta[i - 1] + ref_twist[i]) * inv_joint_length[i]
 
 
-@njit(cache=True)
+@inner_kernel()
 def joint_curvatures(geo, curvature):
     """Curvature [1/m] at each vertex (M,) of a Geometry, zero where undefined (joint_measures
     without the twist)."""
@@ -189,7 +188,7 @@ def joint_curvatures(geo, curvature):
     curvature[link_on.shape[0]] = 0.0
 
 
-@njit(cache=True)
+@kernel()
 def joint_measures(geo, bc, curvature, twist_density):
     """Curvature [1/m] and twist density [rad/m] at each vertex (M,) of a Geometry under a
     Boundary's stages; zero where undefined."""

@@ -13,16 +13,17 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import prange
 
 from .elastic import internal_forces
 from .fracture import COH_END_STEP, cohesive_forces, find_fracture_averaged
 from .frames import joint_curvatures, joint_measures, update_frames
+from .jit import inner_kernel, kernel
 from .layout import (E_DISSIPATED, E_KIN_ROT, E_KIN_TRANS, FAST, MAX_STRAIN, N_ENERGY,
                      STATUS_BLOWUP, STATUS_NONFINITE, STATUS_OK, STATUS_OPENED, STATUS_STOPPED)
 
 
-@njit(cache=True)
+@inner_kernel()
 def kinetic_energy(inr, energy):
     """Translational and rotational kinetic energy [J] into energy[0:2]."""
     v, omega, vertex_mass, link_inertia = inr.v, inr.omega, inr.vertex_mass, inr.link_inertia
@@ -36,7 +37,7 @@ def kinetic_energy(inr, energy):
     energy[E_KIN_ROT] = er
 
 
-@njit(cache=True)
+@kernel()
 def apply_constraints(inr, bc):
     """Impose the prescribed velocity components v . n = speed on constrained vertices; zero frozen ones."""
     v, con_vertex, con_normal, con_speed = inr.v, bc.con_vertex, bc.con_normal, bc.con_speed
@@ -51,7 +52,7 @@ def apply_constraints(inr, bc):
             v[i, 0] = v[i, 1] = v[i, 2] = 0.0
 
 
-@njit(cache=True)
+@inner_kernel()
 def constrain_velocities(inr, bc, x, drifted):
     """The constraint rows of apply_constraints alone, for the loop, where x was already moved by
     drifted [s] times the unconstrained v: each row's velocity correction moves x by drifted times
@@ -68,7 +69,7 @@ def constrain_velocities(inr, bc, x, drifted):
             x[i, k] -= drifted * p * con_normal[r, k]
 
 
-@njit(cache=True)
+@inner_kernel()
 def state_is_bad(geo):
     """STATUS_NONFINITE if positions are not finite, STATUS_BLOWUP if an edge strain passed MAX_STRAIN."""
     x, length, rest_length, link_on = geo.x, geo.length, geo.rest_length, geo.link_on
@@ -81,7 +82,7 @@ def state_is_bad(geo):
     return STATUS_OK
 
 
-@njit(cache=True, fastmath=FAST)
+@inner_kernel(fastmath=FAST)
 def verlet_step(geo, inr, const, bc, op, dt, time_next, force, torque, energy):
     """One velocity-Verlet step (twist damping split exactly around it); force/torque hold the old
     values on entry. Gaps, frozen links and frozen vertices have inv_inertia or inv_mass 0 and keep
@@ -123,7 +124,7 @@ def verlet_step(geo, inr, const, bc, op, dt, time_next, force, torque, energy):
     energy[E_DISSIPATED] += lost * damped
 
 
-@njit(cache=True)
+@inner_kernel()
 def record_sample(k, time, geo, inr, bc, energy, hist):
     """Store sample k of the history (time, positions, twist, curvature, twist density, energies;
     time and curvature only where hist.full is False)."""
@@ -143,7 +144,7 @@ def record_sample(k, time, geo, inr, bc, energy, hist):
         hist.energies[k, c] = energy[c]
 
 
-@njit(cache=True)
+@kernel()
 def integrate(geo, inr, const, bc, rule, op, hist, clk, energy):
     """Verlet steps clk.step0+1 .. clk.n_steps, with the fracture rule checked before every step if rule.on.
 
@@ -196,7 +197,7 @@ def integrate(geo, inr, const, bc, rule, op, hist, clk, energy):
                 return STATUS_OPENED, step, n_samples, k, 0.0
 
 
-@njit(cache=True)
+@kernel()
 def integrate_each(runs, out):
     """integrate for every run of a typed list of (geo, inr, const, bc, rule, op, hist, clk,
     energy) tuples, one after the other; out (R, 5) gets each call's (status, step, n_samples,
@@ -208,7 +209,7 @@ def integrate_each(runs, out):
         out[k, 0], out[k, 1], out[k, 2], out[k, 3], out[k, 4] = status, step, n_samples, vertex, stress
 
 
-@njit(cache=True, parallel=True)
+@kernel(parallel=True)
 def integrate_each_threaded(runs, out):
     """integrate_each with the runs spread over numba's threads (prange): the same results."""
     for k in prange(len(runs)):
