@@ -393,7 +393,7 @@ def assemble_hessian(geo, stiffness, stage_link, band):
         for k in range(3):
             rows3[k] = 4 * j + k
             rows3[3 + k] = 4 * (j + 1) + k
-        add_to_band(band, rows3, edge_block, 6)
+        add_to_band(band, rows3, edge_block, rows3.shape[0])  # (a count, not a literal: one compile)
     for i in range(1, n_links):
         if not (link_on[i - 1] and link_on[i]):
             continue
@@ -416,7 +416,7 @@ def assemble_hessian(geo, stiffness, stage_link, band):
             rows11[6 + k] = 4 * (i + 1) + k
         rows11[9] = 4 * (i - 1) + 3
         rows11[10] = 4 * i + 3
-        add_to_band(band, rows11, hv, 11)
+        add_to_band(band, rows11, hv, rows11.shape[0])
     for s in range(stage_link.shape[0]):
         j = stage_link[s]
         band[BANDWIDTH, 4 * j + 3] += 2.0 * gj / rest_length[j]

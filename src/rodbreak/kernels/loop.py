@@ -168,7 +168,7 @@ def integrate(geo, inr, const, bc, rule, op, hist, clk, energy):
     if op.steps.shape[0] > 0:
         cohesive_forces(op, t0 + step0 * dt, geo, const.stiffness, force, torque, energy, False)
     step = step0
-    n_samples = 0
+    n_samples = np.int64(0)  # (an int64 from the start: record_sample compiles once, not for the literal 0 too)
     while True:
         if step % clk.sample_every == 0 and n_samples < hist.times.shape[0] and (
                 step > step0 or not clk.skip_entry_sample):
