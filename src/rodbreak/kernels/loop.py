@@ -111,7 +111,7 @@ def verlet_step(geo, inr, const, bc, op, dt, time_next, force, torque, energy):
     update_frames(geo)
     internal_forces(geo, const.stiffness, bc, force, torque, energy)
     if op.steps.shape[0] > 0:
-        cohesive_forces(op, time_next, geo, const.stiffness, force, torque, energy, True)
+        cohesive_forces(op, time_next, geo, const.stiffness, force, torque, energy, np.bool_(True))
     for i in range(n):
         w = half * inv_mass[i]
         for k in range(3):
@@ -166,7 +166,7 @@ def integrate(geo, inr, const, bc, rule, op, hist, clk, energy):
     update_frames(geo)
     internal_forces(geo, const.stiffness, bc, force, torque, energy)
     if op.steps.shape[0] > 0:
-        cohesive_forces(op, t0 + step0 * dt, geo, const.stiffness, force, torque, energy, False)
+        cohesive_forces(op, t0 + step0 * dt, geo, const.stiffness, force, torque, energy, np.bool_(False))
     step = step0
     n_samples = np.int64(0)  # (an int64 from the start: record_sample compiles once, not for the literal 0 too)
     while True:
