@@ -32,7 +32,7 @@ POLL_INTERVAL = 0.5
 #: seconds a run takes before it shows its stages
 RUN_DELAY = 1.0
 #: the line shown when the kernels are not in numba's cache yet
-COMPILING = "compiling kernels (first run only, ~10 s)"
+COMPILING = "compiling kernels (first run only, ~20 s)"
 #: seconds a command with a cold cache runs before COMPILING is shown: a refusal before any work
 #: (milliseconds) stays one line
 COMPILING_DELAY = 1.0
@@ -43,7 +43,7 @@ KERNEL_ENTRY_POINTS = ("integrate", "internal_forces", "joint_measures", "update
 def kernels_cached() -> bool:
     """Whether numba's on-disk cache holds the kernels of a run for their current sources (its
     index files, where numba itself looks: NUMBA_CACHE_DIR or __pycache__); False: the first
-    call compiles them (~10 s). True where the cache cannot be inspected."""
+    call compiles them (~20 s). True where the cache cannot be inspected."""
     from .. import kernels
 
     for name in KERNEL_ENTRY_POINTS:
