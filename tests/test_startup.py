@@ -1,6 +1,7 @@
 """Start-up: `import rodbreak` and `rodbreak --help` load no heavy library (scipy, pandas, pint,
 numba, matplotlib, h5py, dask; not even numpy), the public names still resolve on first use, the
-command line still tells the statics' and dynamics' errors as the user's, and (slow) the kernels a
+command line still tells the statics' and dynamics' errors as the user's, an inner kernel called
+from Python is refused, and (slow) the kernels a
 run compiles land in numba's cache and are loaded from it, not compiled, by another process in
 another working directory."""
 
@@ -130,3 +131,12 @@ def test_kernels_are_cached_and_found_again_from_another_process_and_directory(t
     assert cache_files(cache) == compiled
     summary = [line for line in warm.stdout.splitlines() if not line.startswith("[cache]")]
     assert json.loads("\n".join(summary)) == json.loads(cold.stdout)
+
+
+def test_an_inner_kernel_called_from_python_is_a_type_error_naming_it():
+    from rodbreak import kernels
+
+    with pytest.raises(TypeError, match="^cross3 is an inner kernel, compiled to be called only by other kernels"):
+        kernels.cross3(1.0, 0.0, 0.0, 0.0, 1.0, 0.0)  # (without the guard: a segmentation fault)
+    assert isinstance(kernels.verlet_step, kernels.jit.InnerKernel)
+    assert not isinstance(kernels.integrate, kernels.jit.InnerKernel)
