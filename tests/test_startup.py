@@ -1,9 +1,8 @@
 """Start-up: `import rodbreak` and `rodbreak --help` load no heavy library (scipy, pandas, pint,
 numba, matplotlib, h5py, dask; not even numpy), the public names still resolve on first use, the
 command line still tells the statics' and dynamics' errors as the user's, an inner kernel called
-from Python is refused, and (slow) the kernels a
-run compiles land in numba's cache and are loaded from it, not compiled, by another process in
-another working directory."""
+from Python is refused, and (slow) the kernels a run compiles land in numba's cache and are loaded
+from it, not compiled, by another process in another working directory."""
 
 from __future__ import annotations
 
