@@ -9,7 +9,18 @@ line's start do not pay for scipy, pandas, pint and numba's kernels: ``rodbreak.
 rodbreak import simulate`` and ``rodbreak.statics`` (any submodule) load what they name.
 """
 
+from typing import TYPE_CHECKING
+
 from .lazy import lazy_exports
+
+if TYPE_CHECKING:  # the same names, imported for type checkers and the API docs (griffe reads them)
+    from .boundary import Clamped, Free, Hinged, Pinned
+    from .cascade import CascadeResult, FractureEvent, predict, replay, run_cascade
+    from .dynamics import DynamicsResult, SimulationError, simulate, simulate_many, stable_time_step
+    from .material import Material, ParameterError, preset, spaghetti
+    from .protocols import Quench, Release, run_point
+    from .rod import Rod
+    from .statics import Equilibrium, StaticsError, equilibrium, fracture_end_distance, loading_path
 
 __version__ = "0.1.0"
 

@@ -12,7 +12,12 @@ rodbreak did not write), hdf5 (trajectories), tables (CSV / Parquet), vtk (PolyD
 for ParaView).
 """
 
+from typing import TYPE_CHECKING
+
 from ..lazy import lazy_exports
+
+if TYPE_CHECKING:  # the names the API docs name, for type checkers and griffe
+    from .hdf5 import Trajectory, load_trajectory, save_trajectory
 
 #: each name and its module, imported on first use (rodbreak.lazy): h5py and pandas load with the
 #: first HDF5 file or table
