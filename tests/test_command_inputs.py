@@ -413,6 +413,7 @@ def test_calibrate_output_is_checked_before_the_trials_statics(rodbreak, no_stat
     (("run", "--end-distance", "18cm", "--dt", "1s"), ("--dt must be <=",)),
     (("run", "--end-distance", "18cm", "--dt", "0"), ("--dt must be > 0",)),
     (("run", "--critical-stress", "0Pa"), ("--critical-stress must be > 0",)),
+    (("run", "--end-distance", "18cm", "--crack-speed", "0"), ("--crack-speed must be > 0",)),
     (("run", "--end-distance", "18cm", "--min-fragment-length", "50m"), ("--min-fragment-length must be in",)),
     # a subnormal lambda or speed: infinite counts, refused by the plan (was an OverflowError)
     (("run", "--end-distance", "18cm", "--min-fragment-length", "1e-310m"), ("raise --min-fragment-length",)),

@@ -164,10 +164,10 @@ def run_experiment(settings: dict, progress: Callable[[float, float], None] | No
                "freeze_fragments": not settings["free-fragments"]}
     if progress is not None:
         options["progress"] = progress
-    common = dict(min_fragment_length=settings["min-fragment-length"],
-                  n_elements=settings["elements"], criterion=settings["criterion"],
-                  fracture_model=model_from(settings), **options)
-    with named_options():  # a setting's message names its option (--duration, --cascade-window)
+    with named_options():  # a setting's message names its option (--crack-speed, --duration, --cascade-window)
+        common = dict(min_fragment_length=settings["min-fragment-length"],
+                      n_elements=settings["elements"], criterion=settings["criterion"],
+                      fracture_model=model_from(settings), **options)
         if settings["end-distance"] is not None:
             return replay(mat, settings["end-distance"], settings["twist"], **common)
         return predict(mat, settings["twist"], critical_stress=settings["critical-stress"], **common)
