@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING
 from .lazy import lazy_exports
 
 if TYPE_CHECKING:  # the same names, imported for type checkers and the API docs (griffe reads them)
+    # ruff: noqa: F401 (re-exported through __all__, built from _ORIGINS)
     from .boundary import Clamped, Free, Hinged, Pinned
     from .cascade import CascadeResult, FractureEvent, predict, replay, run_cascade
     from .dynamics import DynamicsResult, SimulationError, simulate, simulate_many, stable_time_step

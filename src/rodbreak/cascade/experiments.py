@@ -10,7 +10,7 @@ from dataclasses import replace
 import numpy as np
 
 from ..fracture import FractureModel, critical_stress_value, fracture_candidates
-from ..material import ParameterError, require_nonnegative, require_positive
+from ..material import ParameterError, require_nonnegative
 from ..resolution import resolve
 from ..rod import Rod
 
