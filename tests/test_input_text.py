@@ -19,6 +19,8 @@ from rodbreak.calibrate.tables import read_bench_table
 from rodbreak.material import ParameterError
 from rodbreak.units import check_expression, parse_integer, parse_quantity, parse_range
 
+from test_inputs import assert_one_error_line
+
 
 def rodbreak(capsys, *args):
     """(exit code, stdout, stderr) of `rodbreak args...` run in this process."""
@@ -32,15 +34,9 @@ def rodbreak(capsys, *args):
 
 
 def one_error_line(result, *fragments) -> str:
-    """The one stderr line of a refused call (exit code 2, no traceback), holding every fragment."""
-    code, out, err = result
-    lines = err.strip().splitlines()
-    assert code == 2, (code, out, err)
-    assert "Traceback" not in err
-    assert len(lines) == 1 and lines[0].startswith("rodbreak: error: "), lines
-    for fragment in fragments:
-        assert fragment in lines[0], (fragment, lines[0])
-    return lines[0]
+    """The one stderr line of a refused call (exit code 2, no traceback), holding every fragment
+    (test_inputs.assert_one_error_line on (code, out, err), its time not measured here)."""
+    return assert_one_error_line((*result, 0.0), *fragments)
 
 
 # --- decimal commas, at the Python level --------------------------------------------------------

@@ -382,6 +382,14 @@ def must_refuse(drawn: dict) -> list[str]:
     return refused
 
 
+def disorder_refusals(strength_disorder) -> list[str]:
+    """['--strength-disorder ...'] where a drawn spread lies outside [0, 0.3] (the range it is refused out of)."""
+    if strength_disorder is not None and isinstance(strength_disorder[1], list) and not (
+            0 <= strength_disorder[1][0] <= 0.3):
+        return ["--strength-disorder out of [0, 0.3]"]
+    return []
+
+
 def flags(drawn: dict) -> list[str]:
     """The command-line words of the drawn options."""
     return [word for option, (text, _) in drawn.items() for word in (option, text)]
@@ -750,9 +758,7 @@ def case_quench(probe, capfd, tmp_path, speeds, samples, strength_disorder, work
             refused.append("--speeds with fewer than 3 different speeds")
         if any(v <= 0 for v in speeds[1]):
             refused.append("--speeds with a speed <= 0")
-    if strength_disorder is not None and isinstance(strength_disorder[1], list) and not (
-            0 <= strength_disorder[1][0] <= 0.3):
-        refused.append("--strength-disorder out of [0, 0.3]")
+    refused += disorder_refusals(strength_disorder)
     verdict = check_contract(outcome, "quench", folder=folder, must_refuse=refused)
     if verdict == "reached":
         assert outcome.reached.stage == "sweep", outcome.args
@@ -794,9 +800,7 @@ def case_phase_diagram(probe, capfd, tmp_path, twist, end_distance, min_fragment
     if end_distance is not None and isinstance(end_distance[1], list) and not all(
             0 < d < 0.24 for d in end_distance[1]):
         refused.append("--end-distance outside (0, L)")
-    if strength_disorder is not None and isinstance(strength_disorder[1], list) and not (
-            0 <= strength_disorder[1][0] <= 0.3):
-        refused.append("--strength-disorder out of [0, 0.3]")
+    refused += disorder_refusals(strength_disorder)
     verdict = check_contract(outcome, "phase-diagram", folder=folder, must_refuse=refused)
     if verdict == "reached":
         assert outcome.reached.stage == "sweep", outcome.args
