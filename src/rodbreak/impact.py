@@ -81,7 +81,7 @@ class Impact:
     def run(self, **options) -> CascadeResult:
         """The struck rod's cascade (a CascadeResult with protocol 'impact' and speed V)."""
         mat = self.material
-        speed = self._speed()
+        speed = impact_speed(self.material, self.speed)
         if self.drive not in IMPACT_DRIVES:
             raise ParameterError(f"drive must be one of {', '.join(map(repr, IMPACT_DRIVES))}, got {self.drive!r}")
         lam = require_positive("min_fragment_length", self.min_fragment_length, "m")
@@ -112,7 +112,7 @@ class Impact:
 
     def plan(self) -> RunPlan:
         """What the impact will take (resources.RunPlan; no companion run), from the settings alone."""
-        mat, speed = self.material, self._speed()
+        mat, speed = self.material, impact_speed(self.material, self.speed)
         lam = require_positive("min_fragment_length", self.min_fragment_length, "m")
         require_positive("cascade_window", self.cascade_window, "s")
         model = fracture_model(self.fracture_model)
@@ -124,11 +124,6 @@ class Impact:
         interval = duration / 200 if self.sample_interval is None else self.sample_interval
         return cascade_plan(mat, n + 1, dt, duration, interval, model, lam, False, "the impact",
                             (("raise", "speed"),) if self.duration is None else ())
-
-    def _speed(self) -> float:
-        """V [m/s], checked against MAX_SPEED_FRACTION of the axial wave speed."""
-        return impact_speed(self.material, self.speed)
-
 
 def impact_speed(material: Material, speed: float) -> float:
     """V [m/s] of an impact, ParameterError unless in (0, MAX_SPEED_FRACTION of the axial wave speed]."""

@@ -320,11 +320,11 @@ def _impact_settings(params: dict, material: Material, lam: float | None, twist:
                      cascade: dict) -> tuple[dict, float, float]:
     """(Impact's speed, drive, imperfection, critical_stress and lambda, lambda [m], sigma_c [Pa])
     from params (taken out of it): a speed is required; no twist, shape disorder or frozen fragments."""
-    from .impact import DEFAULT_IMPERFECTION, DEFAULT_MIN_FRAGMENT_LENGTH, IMPACT_DRIVES, Impact
+    from .impact import DEFAULT_IMPERFECTION, DEFAULT_MIN_FRAGMENT_LENGTH, IMPACT_DRIVES, impact_speed
 
     if params.get("speed") is None:
         raise ParameterError("protocol 'impact' needs a speed (e.g. speed = '30 m/s' in [grid] or [fixed])")
-    speed = Impact(material, params.pop("speed"))._speed()  # Impact's own range of speeds
+    speed = impact_speed(material, params.pop("speed"))  # Impact's own range of speeds
     drive = params.pop("drive", "struck")
     if drive not in IMPACT_DRIVES:
         raise ParameterError(f"drive must be one of {', '.join(map(repr, IMPACT_DRIVES))}, got {drive!r}")

@@ -117,12 +117,6 @@ def require_results(table: pd.DataFrame, have: int, need: int, what: str, folder
                          f"{Path(folder) / 'sweep' / 'results.csv'}")
 
 
-def checked_points(points: list[dict], where: str) -> list[dict]:
-    """points, each distinct one checked as run_point reads it (point_bytes) before any runs."""
-    point_bytes(points, where)
-    return points
-
-
 def point_bytes(points: list[dict], where: str) -> float:
     """The most memory one of the points needs [bytes], each distinct one checked as run_point
     reads it (sweep.config.validate_points): ParameterError naming where and the first bad point."""
@@ -137,8 +131,8 @@ def phase_diagram_points(twists, end_distances, *, min_fragment_length: float = 
                          strength_disorder: float = 0.0, seed: int = 1, material: str = "spaghetti",
                          fracture_model: str = "dynamic", cascade_window: float = CASCADE_WINDOW) -> list[dict]:
     """The points of phase_diagram_experiment (twists [rad] x end distances [m], samples with their
-    seeds where there are several or strength disorder), each checked before any runs (checked_points);
-    the cascade window [s] a setting of the points where it is not the default (whose points are
+    seeds where there are several or strength disorder; the experiment checks them before any runs:
+    point_bytes); the cascade window [s] a setting of the points where it is not the default (whose points are
     those of earlier versions, which counted the same 2 ms after the crack at t = 0)."""
     require_nonnegative("strength_disorder", strength_disorder)
     window = {} if cascade_window == CASCADE_WINDOW else {"cascade_window": [float(cascade_window)]}
@@ -149,7 +143,7 @@ def phase_diagram_points(twists, end_distances, *, min_fragment_length: float = 
     if samples > 1 or strength_disorder > 0:
         points = ensemble_points(points, samples, seed,
                                  {"strength_disorder": ("fixed", float(strength_disorder))})
-    return checked_points(points, "phase diagram")
+    return points
 
 
 def quench_points(speeds, *, samples: int = 2, strength_disorder: float = 0.02, seed: int = 3,
@@ -157,8 +151,8 @@ def quench_points(speeds, *, samples: int = 2, strength_disorder: float = 0.02, 
                   cascade_window: float = CASCADE_WINDOW) -> list[dict]:
     """The points of quench_experiment (speeds [m/s], at least 3 different, x samples with their
     seeds; the cascade window [s] a setting of every point, so that a sweep of the quench before
-    the window, which counted cracks up to 77 ms after the first, is not resumed into one), each
-    checked before any runs (checked_points)."""
+    the window, which counted cracks up to 77 ms after the first, is not resumed into one; the
+    experiment checks them before any runs: point_bytes)."""
     speeds = [float(v) for v in speeds]
     if len(set(speeds)) < 3:
         raise ParameterError(f"speeds must hold at least 3 different speeds for the power-law fits, "
@@ -168,7 +162,7 @@ def quench_points(speeds, *, samples: int = 2, strength_disorder: float = 0.02, 
                                          cascade_window=[float(cascade_window)],
                                          **model_axes(fracture_model)), samples, seed,
                              {"strength_disorder": ("fixed", float(strength_disorder))})
-    return checked_points(points, "quench")
+    return points
 
 
 def phase_diagram_experiment(folder, twists, end_distances, *, min_fragment_length: float = 0.03,

@@ -305,16 +305,15 @@ def _impact_sweep(ctx, speeds, samples: int, seed: int, settings: dict, out: Pat
                   scheduler, figure, as_json: bool) -> dict:
     """Impact runs over speeds x samples as a resumable sweep in out, the exponent fit and its figure."""
     from ..io import write_table
-    from ..reproduce import checked_points
     from ..reproduce import point_bytes
     from ..sweep import ensemble_points, run_sweep
-    from .stopping import saved_on_interrupt, sweeps_saved
-    from .studies import check_where_options
+    from .studies import check_where_options, saved_on_stop
 
     base = [{"protocol": "impact", "speed": float(v), **settings} for v in speeds]
-    points = checked_points(ensemble_points(base, samples, seed), "--speed")  # every point's plan first
+    points = ensemble_points(base, samples, seed)
+    # every point checked and planned before any runs; the workers that fit with the largest
     workers = check_where_options(workers, scheduler, point_bytes(points, "--speed"))
-    with saved_on_interrupt(sweeps_saved(out)), feedback_for(ctx, as_json) as feedback:  # finished points kept
+    with saved_on_stop(out), feedback_for(ctx, as_json) as feedback:  # finished points kept
         note_compiling(feedback, scheduler)
         feedback.watch(SweepWatch(feedback, out, "impact"))
         table = run_sweep("rodbreak.protocols:run_point", points, out, workers=workers,

@@ -127,12 +127,6 @@ class Feedback:
         if self.enabled:
             self._watchers.append(watcher)
 
-    def line(self, text: str) -> None:
-        """One line now, whatever the delay."""
-        if self.enabled:
-            with self._lock:
-                self._write(text)
-
     def line_after(self, seconds: float, text: str) -> None:
         """One line once the command has run seconds [s] from now (none if it ends before; needs
         the ticker: use the Feedback in a `with` block)."""

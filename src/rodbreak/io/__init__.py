@@ -33,12 +33,6 @@ _ORIGINS = {
                      "write_vtkhdf", "write_vtp"), ".vtk"),
 }
 
-__all__ = ["atomic_path", "atomic_write", "dump_json", "json_ready", "EVENT_DTYPE", "EVENT_UNITS",
-           "FORMAT", "FORMAT_VERSION", "HISTORY_UNITS", "MATERIAL_UNITS", "RESERVED_ATTRS",
-           "RESULT_SCALARS", "ROD_ARRAYS", "STATIC_UNITS", "Trajectory", "load_trajectory",
-           "save_trajectory", "TABLE_SUFFIXES", "MissingExtra", "read_table", "unit_column",
-           "with_units", "write_table", "VTK_ARC_LENGTH", "VTK_CURVATURE", "VTK_PIECE", "VTK_STRESS",
-           "VTK_TWIST_DENSITY", "read_pvd", "read_vtkhdf", "read_vtkhdf_times", "read_vtp",
-           "write_pvd", "write_vtk_series", "write_vtkhdf", "write_vtp"]
+__all__ = [*_ORIGINS]
 
 __getattr__, __dir__ = lazy_exports(__name__, _ORIGINS)

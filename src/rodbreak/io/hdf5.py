@@ -267,10 +267,16 @@ class Trajectory(History):
         return self.attrs.get("C")
 
 
-def load_trajectory(path) -> Trajectory:
-    """Read a file written by save_trajectory; every array comes back bit for bit."""
+def _events_of(table: np.ndarray, links) -> list:
+    """FractureEvents of an events table (E,) of EVENT_DTYPE with their links (E,)."""
     from ..cascade import FractureEvent
 
+    return [FractureEvent(float(r["time"]), float(r["position"]), float(r["stress"]), float(r["critical_stress"]),
+                          int(r["piece"]), float(r["released_energy"]), int(link)) for r, link in zip(table, links)]
+
+
+def load_trajectory(path) -> Trajectory:
+    """Read a file written by save_trajectory; every array comes back bit for bit."""
     path = Path(path)
     if not path.is_file():
         raise ParameterError(f"path must be an existing HDF5 trajectory file, got {str(path)!r}")
@@ -285,14 +291,9 @@ def load_trajectory(path) -> Trajectory:
         table = h5["events"][()]
         links = (table["link"] if "link" in (table.dtype.names or ())
                  else _legacy_links(table, h5["arc_length"][()], h5["link_on"][()]))
-        events = [FractureEvent(float(r["time"]), float(r["position"]), float(r["stress"]),
-                                float(r["critical_stress"]), int(r["piece"]),
-                                float(r["released_energy"]), int(link))
-                  for r, link in zip(table, links)]
-        late = [FractureEvent(float(r["time"]), float(r["position"]), float(r["stress"]),
-                              float(r["critical_stress"]), int(r["piece"]), float(r["released_energy"]),
-                              int(r["link"]))
-                for r in (h5["late_fractures"][()] if "late_fractures" in h5 else [])]
+        events = _events_of(table, links)
+        late_table = h5["late_fractures"][()] if "late_fractures" in h5 else None
+        late = [] if late_table is None else _events_of(late_table, late_table["link"])
         return Trajectory(
             kind=attrs["kind"], stress=arrays.pop("stress", None), **arrays,
             energy_names=tuple(str(n) for n in h5["energies"].attrs["columns"]),
