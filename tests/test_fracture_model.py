@@ -13,6 +13,7 @@ import rodbreak as rb
 from rodbreak import cascade, kernels
 from rodbreak.convergence import compare_levels, converge, converge_cascade, level_row
 from rodbreak.fracture import FractureModel, fracture_candidates, fracture_model
+from rodbreak.rods import rod_model
 from rodbreak.resolution import (ResolutionWarning, auto_elements, auto_time_step, filter_wavelength,
                                  resolve, stability_limit)
 from rodbreak.statics import equilibrium
@@ -144,19 +145,20 @@ def test_a_pulse_shorter_than_the_incubation_time_does_not_break():
     instantaneous = kernels.fracture_rule(candidate, inv, 0, MAT, np.zeros((5, 1)), np.zeros(5),
                                           np.array([0, -1], dtype=np.int64))
     averaged = kernels.fracture_rule(candidate, inv, 0, MAT, ring, ring_sum, info)
+    loop = rod_model().compiled()  # the default rod model's loop
     broke_paper = broke_dyn = False
     for step in range(100):
         kappa = kappa_base * (1.5 if 10 <= step < 18 else 1.0)  # 8 checks of 40 at 1.35 sigma_c
         kb[2, 0] = kappa * 0.02 / 2  # curvature 2 |kb| / l with l = 0.02
-        v, _ = kernels.find_fracture(instantaneous, geo)
+        v, _ = loop.find_fracture(instantaneous, geo)
         broke_paper |= v == 2
-        v, _ = kernels.find_fracture_averaged(averaged, geo, step)
+        v, _ = loop.find_fracture_averaged(averaged, geo, step)
         broke_dyn |= v == 2
     assert broke_paper and not broke_dyn
     # the same overstress held longer than the window breaks it
     for step in range(100, 160):
         kb[2, 0] = 1.5 * kappa_base * 0.02 / 2
-        v, mean = kernels.find_fracture_averaged(averaged, geo, step)
+        v, mean = loop.find_fracture_averaged(averaged, geo, step)
         if v == 2:
             assert mean >= 1.9e7
             break

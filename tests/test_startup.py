@@ -134,8 +134,10 @@ def test_kernels_are_cached_and_found_again_from_another_process_and_directory(t
 
 def test_an_inner_kernel_called_from_python_is_a_type_error_naming_it():
     from rodbreak import kernels
+    from rodbreak.rods import rod_model
 
     with pytest.raises(TypeError, match="^cross3 is an inner kernel, compiled to be called only by other kernels"):
         kernels.cross3(1.0, 0.0, 0.0, 0.0, 1.0, 0.0)  # (without the guard: a segmentation fault)
     assert isinstance(kernels.verlet_step, kernels.jit.InnerKernel)
-    assert not isinstance(kernels.integrate, kernels.jit.InnerKernel)
+    assert not isinstance(rod_model().compiled().integrate, kernels.jit.InnerKernel)
+    assert isinstance(rod_model().compiled().stress_squared, kernels.jit.InnerKernel)

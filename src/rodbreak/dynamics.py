@@ -1,8 +1,10 @@
-"""Time integration of the damped Kirchhoff equations (paper Eq. 1) for a discrete rod.
+"""Plain dynamics of a rod (no fracture) under boundary conditions, through its rod model's
+compiled loop and the one driver (solvers.driver).
 
-Velocity Verlet for vertex positions and edge twist angles; the twist damping 4 b rho I omega_3
-(Eq. 1b; per edge 2 b times its polar inertia times d theta / dt) is integrated exactly in two
-half steps around each Verlet step. Rotary inertia of bending is neglected (Euler-Bernoulli).
+For the discrete elastic rod (the damped Kirchhoff equations, paper Eq. 1): velocity Verlet for
+vertex positions and edge twist angles; the twist damping 4 b rho I omega_3 (Eq. 1b; per edge 2 b
+times its polar inertia times d theta / dt) is integrated exactly in two half steps around each
+Verlet step. Rotary inertia of bending is neglected (Euler-Bernoulli).
 """
 
 from __future__ import annotations
@@ -17,19 +19,8 @@ from .history import ENERGY_NAMES, History  # noqa: F401
 from .material import ParameterError, require_positive
 from .resources import HISTORY_LIMIT_BYTES, RunPlan, check_memory, check_plan, dynamics_plan  # noqa: F401
 from .rod import Rod
-
-class SimulationError(RuntimeError):
-    """A run produced non-finite or exploded values; the message names the step, time and remedy."""
-
-
-#: vertex-steps of one call of the compiled loop (about 0.15 s of work): between calls Python
-#: sees Ctrl-C, so a run stops within a fraction of a second
-CHUNK_VERTEX_STEPS = 2_000_000
-
-
-def chunk_steps(n_vertices: int) -> int:
-    """Steps per call of the compiled loop for a rod of n_vertices."""
-    return max(1000, CHUNK_VERTEX_STEPS // max(1, n_vertices))
+from .solvers.driver import (CHUNK_VERTEX_STEPS, Driver, SimulationError, blow_up_message,  # noqa: F401
+                             chunk_steps, sample_steps)
 
 
 def check_history_memory(n_vertices: int, n_samples: int) -> None:
@@ -38,23 +29,10 @@ def check_history_memory(n_vertices: int, n_samples: int) -> None:
     check_memory(RunPlan("the run", int(n_vertices), 0, 1.0, 1.0, 1, int(n_samples)))
 
 
-def blow_up_message(what: str, status: int, step: int, time: float, dt: float, rod: Rod) -> str:
-    """One line on a blown-up run: which quantity blew up and the likely cause."""
-    quantity = ("positions became non-finite" if status == kernels.STATUS_NONFINITE
-                else f"an edge strain passed {kernels.MAX_STRAIN:g}")
-    limit = stable_time_step(rod)
-    if dt > 0.9 * limit:
-        cause = (f"dt = {dt:.3g} s is at the stability limit {limit:.3g} s: use a smaller dt "
-                 "(or leave it unset to have it chosen)")
-    else:
-        cause = (f"not the time step (dt = {dt:.3g} s is {dt / limit:.2g} of the stability limit): "
-                 "check the boundary conditions and that the initial state is near equilibrium")
-    return f"{what} blew up at step {step} (t = {time:.6g} s): {quantity}; likely cause: {cause}"
-
-
 def stable_time_step(rod: Rod) -> float:
-    """Largest stable Verlet step [s]: min over edges of stretch h / c_E, twist h / c_theta, bending h^2 / (2 sqrt(EI / rho A))."""
-    return rod.material.stable_time_step(float(np.min(rod.rest_lengths[rod.link_on])))
+    """Largest stable time step [s] of the rod's model (for the discrete elastic rod: min over edges
+    of stretch h / c_E, twist h / c_theta, bending h^2 / (2 sqrt(EI / rho A)))."""
+    return rod.model.stable_time_step(rod)
 
 
 def check_time_step(rod: Rod, dt: float) -> float:
@@ -85,9 +63,9 @@ def impose_boundary_velocities(rod: Rod, bc: Assembled) -> None:
 
 
 def run_length(rod: Rod, dt: float, duration: float | None, n_steps: int | None,
-               sample_interval: float | None, check_every: int) -> tuple[float, int, int, int]:
+               sample_interval: "float | str | None", check_every: int) -> tuple[float, int, int, int]:
     """(dt [s], n_steps, sample_every, n_samples) of a run of duration [s] or n_steps steps,
-    checked (ParameterError naming the setting)."""
+    checked (ParameterError naming the setting); sample_interval as driver.sample_steps."""
     dt = check_time_step(rod, dt)
     if (duration is None) == (n_steps is None):
         raise ParameterError("give exactly one of duration [s] or n_steps")
@@ -96,10 +74,7 @@ def run_length(rod: Rod, dt: float, duration: float | None, n_steps: int | None,
     if int(n_steps) != n_steps or n_steps < 1:
         raise ParameterError(f"n_steps must be an integer >= 1, got {n_steps!r}")
     n_steps = int(n_steps)
-    if sample_interval is None:
-        sample_every = max(1, n_steps // 100)
-    else:
-        sample_every = max(1, int(round(require_positive("sample_interval", sample_interval, "s") / dt)))
+    sample_every = sample_steps(dt, n_steps, sample_interval)
     if int(check_every) != check_every or check_every < 1:
         raise ParameterError(f"check_every must be an integer >= 1, got {check_every!r}")
     n_samples = check_plan(dynamics_plan(rod.n_vertices, dt, n_steps, sample_every)).n_samples
@@ -114,8 +89,8 @@ class _Run:
         bc = assemble(self.state, boundary)  # integrate imposes its velocities on entry
         m = self.state.n_vertices
         self.hist = kernels.history_buffers(n_samples, m)
-        self.fixed = (self.state.geometry(), self.state.inertia(), kernels.constants(self.state.material),
-                      kernels.boundary(bc), kernels.no_fracture(m), kernels.no_openings())
+        self.fixed = (*self.state.model.containers(self.state), kernels.boundary(bc), kernels.no_fracture(m),
+                      kernels.no_openings())
         self.energy = np.zeros(kernels.N_ENERGY)
         self.got = 0
 
@@ -132,35 +107,31 @@ class _Run:
 
 
 def simulate(rod: Rod, boundary=(), *, duration: float | None = None, n_steps: int | None = None,
-             dt: float = 1e-6, sample_interval: float | None = None, t0: float = 0.0,
+             dt: float = 1e-6, sample_interval: "float | str | None" = "auto", t0: float = 0.0,
              check_every: int = 100) -> DynamicsResult:
     """Integrate the rod (copied, not changed) under the boundary conditions for duration [s] or
-    n_steps steps of dt [s], sampling every sample_interval [s] (default: about 100 samples)."""
+    n_steps steps of dt [s], sampling every sample_interval [s] ('auto', the default: about 100
+    samples; None: every step)."""
     dt, n_steps, sample_every, n_samples = run_length(rod, dt, duration, n_steps, sample_interval,
                                                       check_every)
     run = _Run(rod, boundary, n_samples)
+    driver = Driver(dt, sample_every, t0, check_every)
     step = 0
-    while True:  # in chunks, so that Ctrl-C is seen between them
-        target = min(n_steps, step + chunk_steps(run.state.n_vertices))
-        clock = kernels.clock(t0, dt, step, target, sample_every, check_every, step > 0)
-        status, step, taken, _, _ = kernels.integrate(*run.arguments(clock))
-        run.got += taken
-        if status != kernels.STATUS_OK:
-            raise SimulationError(blow_up_message("simulation", status, step, t0 + step * dt, dt, run.state))
-        if step >= n_steps:
-            break
+    while step < n_steps:  # in chunks, so that Ctrl-C is seen between them
+        call = driver.call(run.state, run.arguments, step, driver.target(step, n_steps, run.state.n_vertices),
+                           step > 0)
+        run.got += call.n_samples
+        step = call.step
     return run.result(dt, n_steps)
 
 
 def simulate_many(rods, boundary=(), *, boundaries=None, duration: float | None = None,
-                  n_steps: int | None = None, dt: float = 1e-6, sample_interval: float | None = None,
+                  n_steps: int | None = None, dt: float = 1e-6, sample_interval: "float | str | None" = "auto",
                   t0: float = 0.0, check_every: int = 100, threads: bool = False) -> list[DynamicsResult]:
     """simulate for an ensemble of rods (R, each copied) under one boundary (or boundaries: one per
     rod), all with the same steps: one compiled call per chunk of steps runs them all, so the
     Python cost of a call is paid once; threads=True spreads the rods over numba's threads
     (prange; numba.set_num_threads sets how many). The results equal simulate's, rod by rod."""
-    from numba.typed import List
-
     rods = list(rods)
     if not rods:
         raise ParameterError("rods must hold at least one rod")
@@ -168,27 +139,24 @@ def simulate_many(rods, boundary=(), *, boundaries=None, duration: float | None 
         boundaries = [boundary] * len(rods)
     elif len(boundaries) != len(rods):
         raise ParameterError(f"boundaries must give one set of conditions per rod ({len(rods)}), got {len(boundaries)}")
+    if len({rod.model.name for rod in rods}) > 1:
+        raise ParameterError("rods must all be of one rod model to run in one compiled call")
     lengths = [run_length(rod, dt, duration, n_steps, sample_interval, check_every) for rod in rods]
     dt, n_steps, sample_every, _ = lengths[0]
     check_plan(dynamics_plan(sum(rod.n_vertices for rod in rods), dt, n_steps, sample_every))  # all together
     runs = [_Run(rod, conditions, n) for rod, conditions, (_, _, _, n) in zip(rods, boundaries, lengths)]
-    loop = kernels.integrate_each_threaded if threads else kernels.integrate_each
+    driver = Driver(dt, sample_every, t0, check_every)
     vertices = sum(run.state.n_vertices for run in runs)
+    states = [run.state for run in runs]
     step = 0
-    while True:
-        target = min(n_steps, step + chunk_steps(vertices))
-        clock = kernels.clock(t0, dt, step, target, sample_every, check_every, step > 0)
-        calls = List([run.arguments(clock) for run in runs])
-        out = np.zeros((len(runs), 5))
-        loop(calls, out)
-        for k, run in enumerate(runs):
-            run.got += int(out[k, 2])
-            if int(out[k, 0]) != kernels.STATUS_OK:
-                raise SimulationError(blow_up_message(f"simulation of rod {k}", int(out[k, 0]), int(out[k, 1]),
-                                                      t0 + out[k, 1] * dt, dt, run.state))
+    while step < n_steps:
+        target = driver.target(step, n_steps, vertices)
+        calls = driver.call_each(states, lambda k, clock: runs[k].arguments(clock), step, target, step > 0,
+                                 threads)
+        for run, call in zip(runs, calls):
+            run.got += call.n_samples
         step = target
-        if step >= n_steps:
-            return [run.result(dt, n_steps) for run in runs]
+    return [run.result(dt, n_steps) for run in runs]
 
 
 def elastic_state(rod: Rod, boundary=()) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

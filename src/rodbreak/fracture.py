@@ -1,97 +1,82 @@
 """Stress criteria (paper Eqs. 2-5) and the fracture rule; SI units.
 
-Section 1: effective-stress criteria sigma(kappa, theta') (written once, compiled, in
-kernels.fracture.stress_squared) and their inverses, the critical curves kappa_c(theta').
-Section 2: the fracture rule (its compiled part, beside the time loop, in kernels.fracture).
+Section 1: effective-stress criteria sigma(kappa, theta') and their inverses, the critical curves
+kappa_c(theta'), read from the one table of criteria (model.criteria).
+Section 2: the fracture rule (its compiled part, beside the time loop, in solvers.loop_template).
 Section 3: the fracture model (how a crack starts and opens).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, replace
 
 import numpy as np
-from numba import njit
-
-from .kernels import stress_squared
 from .material import Material, ParameterError, require_nonnegative, require_positive
+from .model.criteria import criterion as table_criterion
+from .model.criteria import criterion_code, criterion_name, criterion_names  # noqa: F401 (re-exported)
+from .rods.base import rod_model
 
 # =======================================================================================
-# Section 1: stress criteria
-#
-# kappa is the curvature of the centre line [1/m] (its magnitude is used), tw = theta' the
-# twist density kappa_3 [rad/m], E Young's and mu the shear modulus [Pa], r the radius [m].
-# The factors are kept exactly as printed in the paper, because sigma_c = 1.9e7 Pa was
-# fitted with the printed Eq. 2:
-#
-#   "paper"     (Eq. 2):  sigma^2 = E^2 r^2 kappa^2 / 4 + mu^2 r^2 tw^2 / 2
-#   "von_mises" (Eq. 4):  sigma^2 = E^2 r^2 kappa^2 / 4 + 3/4 mu^2 r^2 tw^2
-#   "principal" (Eq. 5):  sigma^2 = mu^2 r^2 tw^2 + E^2 r^2 kappa^2
-#                                   + E r^2 kappa sqrt(E^2 kappa^2 + 2 mu^2 tw^2)
-#
-# Notes on the printed factors. At zero twist Eq. 5 gives sigma = sqrt(2) E r kappa, while
-# Eq. 2 gives E r kappa / 2, a ratio 2 sqrt(2) = 2.83, consistent with the paper's fitted
-# sigma_c^P = 5.3e7 Pa against sigma_c = 1.9e7 Pa (ratio 2.79). Eq. 5 is exactly the largest
-# principal stress of the surface stress state (normal s_b, shear t = mu r tw) with
-# s_b = sqrt(2) E r kappa, i.e. with the bending stress sqrt(2) times E r kappa. Likewise the
-# cross-section average (1 / (2 pi r^2)) int tr(S^T S) dA that defines Eq. 2 gives
-# E^2 r^2 kappa^2 / 8 for the bending term (the twist term mu^2 r^2 tw^2 / 2 agrees): the
-# printed bending terms of Eqs. 2 and 4 are twice that. All three printed forms thus share
-# the same bending scale, and rodbreak keeps them as printed.
+# Section 1: stress criteria. The criteria are one table, model.criteria (their equations, the
+# paper's printed factors and why they are kept): these are the Python views of it.
 # =======================================================================================
 
-#: Criterion names and the integer codes used by compiled loops (stress_by_code).
-CRITERIA: dict[str, int] = {"paper": 0, "von_mises": 1, "principal": 2}
-_NAMES = {code: name for name, code in CRITERIA.items()}
+
+class _CriterionCodes(Mapping):
+    """Criterion name -> integer code of the compiled dispatch, read from the table as it is now."""
+
+    def __getitem__(self, name: str) -> int:
+        if name not in criterion_names():
+            raise KeyError(name)
+        return criterion_names().index(name)
+
+    def __iter__(self):
+        return iter(criterion_names())
+
+    def __len__(self) -> int:
+        return len(criterion_names())
+
+    def __repr__(self) -> str:
+        return repr(dict(self))
 
 
-@njit(cache=True)
+#: Criterion names and the integer codes used by compiled loops (model.criteria's order).
+CRITERIA: Mapping[str, int] = _CriterionCodes()
+
+
+def _stress_array(code: int, kappa: np.ndarray, tw: np.ndarray, E: float, mu: float, r: float,
+                  out: np.ndarray) -> None:
+    """out[k] = effective stress [Pa] of kappa[k] [1/m], tw[k] [rad/m] (1-D float arrays), compiled
+    (the stress dispatch of the default rod model's loop, solvers.loop_template.stress_array)."""
+    rod_model().compiled().stress_array(code, kappa, tw, E, mu, r, out)
+
+
 def stress_by_code(code: int, kappa: float, tw: float, E: float, mu: float, r: float) -> float:
-    """Effective stress [Pa] of criterion `code` (0 paper, 1 von_mises, 2 principal; see CRITERIA)
-    for curvature kappa [1/m] (its magnitude) and twist density tw [rad/m]."""
-    if code < 0 or code > 2:
-        raise ParameterError("criterion code must be 0 (paper), 1 (von_mises) or 2 (principal)")
-    return math.sqrt(stress_squared(code, kappa * kappa, tw, E, mu, r))
+    """Effective stress [Pa] of criterion `code` (see CRITERIA) for curvature kappa [1/m] (its
+    magnitude) and twist density tw [rad/m]."""
+    if isinstance(code, bool) or not isinstance(code, (int, np.integer)) or not 0 <= code < len(CRITERIA):
+        raise ParameterError(f"criterion code must be one of 0-{len(CRITERIA) - 1} ({', '.join(CRITERIA)}), "
+                             f"got {code!r}")
+    out = np.empty(1)
+    _stress_array(int(code), np.array([float(kappa)]), np.array([float(tw)]), float(E), float(mu), float(r), out)
+    return float(out[0])
 
 
-@njit(cache=True)
 def stress_paper(kappa: float, tw: float, E: float, mu: float, r: float) -> float:
     """Effective stress of paper Eq. 2 [Pa] for curvature kappa [1/m] and twist density tw [rad/m]."""
     return stress_by_code(0, kappa, tw, E, mu, r)
 
 
-@njit(cache=True)
 def stress_von_mises(kappa: float, tw: float, E: float, mu: float, r: float) -> float:
     """Cross-section von Mises stress of paper Eq. 4 [Pa] for kappa [1/m] and tw [rad/m]."""
     return stress_by_code(1, kappa, tw, E, mu, r)
 
 
-@njit(cache=True)
 def stress_principal(kappa: float, tw: float, E: float, mu: float, r: float) -> float:
     """Maximum principal stress of paper Eq. 5 as printed [Pa] for kappa [1/m] (magnitude used) and tw [rad/m]."""
     return stress_by_code(2, kappa, tw, E, mu, r)
-
-
-@njit(cache=True)
-def _stress_array(code, kappa, tw, E, mu, r, out):
-    """out[k] = effective stress [Pa] of kappa[k] [1/m], tw[k] [rad/m] (1-D arrays)."""
-    for k in range(out.shape[0]):
-        out[k] = math.sqrt(stress_squared(code, kappa[k] * kappa[k], tw[k], E, mu, r))
-
-
-def criterion_code(name: str | int) -> int:
-    """Integer code of a criterion name ('paper', 'von_mises', 'principal'); a valid code passes through."""
-    if isinstance(name, (int, np.integer)) and not isinstance(name, bool) and int(name) in _NAMES:
-        return int(name)
-    if isinstance(name, str) and name in CRITERIA:
-        return CRITERIA[name]
-    raise ParameterError(f"criterion must be one of {list(CRITERIA)} (or a code 0-2), got {name!r}")
-
-
-def criterion_name(criterion: str | int) -> str:
-    """The name ('paper', 'von_mises', 'principal') of a criterion given by name or code."""
-    return _NAMES[criterion_code(criterion)]
 
 
 def _moduli(material: Material) -> tuple[float, float, float]:
@@ -123,33 +108,48 @@ def critical_stress_value(sigma_c: float | None, material: Material) -> float:
 
 def yield_twist_density(sigma_c: float | None, material: Material, criterion: str = "paper") -> float:
     """Twist density [rad/m] at which pure torsion reaches sigma_c [Pa] (kappa_c = 0)."""
-    code = criterion_code(criterion)
+    entry = table_criterion(criterion)
     sc = critical_stress_value(sigma_c, material)
     _E, mu, r = _moduli(material)
-    factor = (math.sqrt(2.0), 2.0 / math.sqrt(3.0), 1.0)[code]
-    return factor * sc / (mu * r)
+    return entry.yield_factor * sc / (mu * r)
 
 
 def critical_curvature(sigma_c: float | None, twist_density: float, material: Material,
                        criterion: str = "paper") -> float:
-    """Curvature kappa_c [1/m] at which the stress reaches sigma_c [Pa] under uniform twist density [rad/m] (Eq. 3)."""
-    code = criterion_code(criterion)
+    """Curvature kappa_c [1/m] at which the stress reaches sigma_c [Pa] under uniform twist density [rad/m]
+    (Eq. 3; the criterion's inverse, or its stress solved for kappa where it has none)."""
+    entry = table_criterion(criterion)
     sc = critical_stress_value(sigma_c, material)
     tw = float(twist_density)
     if not math.isfinite(tw):
         raise ParameterError(f"twist_density must be finite (rad/m), got {tw!r}")
     E, mu, r = _moduli(material)
-    tw_yield = yield_twist_density(sc, material, code)
+    tw_yield = yield_twist_density(sc, material, entry.name)
     if abs(tw) > tw_yield * (1.0 + 8.0 * np.finfo(float).eps):  # slack for rounding in sigma_c
         raise ParameterError(f"twist_density must be in [-{tw_yield:g}, {tw_yield:g}] rad/m for sigma_c={sc:g} Pa "
-                             f"({_NAMES[code]!r} criterion): twist alone exceeds sigma_c, got {tw!r}")
+                             f"({entry.name!r} criterion): twist alone exceeds sigma_c, got {tw!r}")
     ratio = min(abs(tw) / tw_yield, 1.0)
     # sigma_c^2 - (twist-only stress)^2 = sigma_c^2 (1 - ratio)(1 + ratio), without cancellation
     rest = sc * sc * (1.0 - ratio) * (1.0 + ratio)
-    if code == 2:
-        # Eq. 5 with S = sigma_c^2 / r^2 - mu^2 tw^2 solves to (E kappa)^2 = S^2 / (2 sigma_c^2 / r^2)
-        return rest / (math.sqrt(2.0) * E * r * sc)
-    return 2.0 * math.sqrt(rest) / (E * r)
+    if entry.kappa_c is not None:
+        return entry.kappa_c(rest, sc, E, mu, r)
+    return _solved_kappa_c(criterion_code(entry.name), sc, tw, E, mu, r)
+
+
+def _solved_kappa_c(code: int, sigma_c: float, tw: float, E: float, mu: float, r: float) -> float:
+    """kappa_c [1/m] of a criterion without a closed-form inverse: its stress solved for kappa
+    (scipy's brentq; the stress grows with kappa)."""
+    from scipy.optimize import brentq
+
+    def excess(kappa: float) -> float:
+        return stress_by_code(code, kappa, tw, E, mu, r) - sigma_c
+
+    if excess(0.0) >= 0.0:
+        return 0.0
+    top = sigma_c / (E * r)
+    while excess(top) < 0.0:
+        top *= 2.0
+    return float(brentq(excess, 0.0, top, xtol=1e-15 * top, rtol=4 * np.finfo(float).eps))
 
 
 # =======================================================================================
@@ -160,7 +160,7 @@ def critical_curvature(sigma_c: float | None, twist_density: float, material: Ma
 # disconnects it there within one time step (cascade.py splits the vertex). A fracture is
 # admissible only if both pieces it leaves are at least the minimum fragment length lambda
 # long; every admissible joint is checked each step, the most overstressed breaks first
-# (kernels.fracture.find_fracture, find_fracture_averaged).
+# (solvers.loop_template.find_fracture, find_fracture_averaged).
 
 def fracture_candidates(rod, min_length: float, opening=()) -> np.ndarray:
     """Joints where a crack would leave two pieces of at least min_length [m] on a moving piece (M,) bool.

@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import copy
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 
 from . import kernels
 from .material import Material, ParameterError
+from .rods.base import RodModel, rod_model
+from .rods.der.state import STATE
 
 
 def unit(vector) -> np.ndarray:
@@ -32,26 +35,26 @@ def normal_to(tangent: np.ndarray, hint: np.ndarray) -> np.ndarray:
 
 @dataclass
 class Rod:
-    """A discrete elastic rod as a struct of arrays (M vertices, M - 1 links), SI units.
-
-    positions, velocities (M, 3) [m, m/s]; twist, twist_rate (M-1,) [rad, rad/s] material-frame
-    angles of the edges against the reference frames d1 (M-1, 3); tangents (M-1, 3);
-    link_on (M-1,) False where a fracture left a gap; rest_lengths (M-1,) [m];
-    reference_twist (M,) [rad]; frozen_vertex (M,), frozen_link (M-1,) for fragments held still.
-    """
+    """A discrete elastic rod as a struct of arrays (M vertices, M - 1 links), SI units: its material
+    and the fields of its state, declared once in rods.der.state.STATE (positions, velocities
+    (M, 3) [m, m/s]; twist, twist_rate (M-1,) [rad, rad/s] material-frame angles of the edges
+    against the reference frames d1 (M-1, 3); tangents (M-1, 3); link_on (M-1,) False where a
+    fracture left a gap; rest_lengths (M-1,) [m]; reference_twist (M,) [rad]; frozen_vertex (M,),
+    frozen_link (M-1,) for fragments held still; derived by update_frames: curvature_binormal
+    (M, 3) and edge_lengths (M-1,) [m])."""
 
     material: Material
-    positions: np.ndarray
-    velocities: np.ndarray
-    twist: np.ndarray
-    twist_rate: np.ndarray
-    d1: np.ndarray
-    tangents: np.ndarray
-    link_on: np.ndarray
-    rest_lengths: np.ndarray
-    reference_twist: np.ndarray
-    frozen_vertex: np.ndarray
-    frozen_link: np.ndarray
+    __annotations__.update(STATE.annotations())  # noqa: F821 (the class body's annotations)
+    curvature_binormal: np.ndarray = field(init=False, repr=False, compare=False)
+    edge_lengths: np.ndarray = field(init=False, repr=False, compare=False)
+
+    #: the rod model whose state this is (rods.rod_model)
+    rod_model_name: ClassVar[str] = "kirchhoff"
+
+    @property
+    def model(self) -> "RodModel":
+        """The rod model whose state this is (its kernels, time step, split)."""
+        return rod_model(self.rod_model_name)
 
     def __repr__(self) -> str:
         """Material, vertices, elements, pieces, end-to-end distance and frozen vertices, without arrays."""

@@ -3,7 +3,7 @@
 A rod on the point of fracture breaks where its stress reaches sigma_c; bending and twist waves
 run from the new free ends and further fractures follow wherever the stress reaches sigma_c,
 never leaving a piece shorter than the minimum fragment length lambda. The compiled loop
-(kernels.integrate) runs until a joint breaks; run.py splits the rod there, freezes fragments
+(the rod model's compiled integrate) runs until a joint breaks; run.py splits the rod there, freezes fragments
 that have come loose (the paper's choice, optional) and goes on.
 
 Modules: result (FractureEvent, CascadeSettings, CascadeResult), run (run_cascade and C),

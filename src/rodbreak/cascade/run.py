@@ -12,8 +12,7 @@ import numpy as np
 
 from .. import kernels, theory
 from ..boundary import Assembled, assemble
-from ..dynamics import (SimulationError, blow_up_message, check_time_step,
-                        chunk_steps, impose_boundary_velocities)
+from ..dynamics import check_time_step, impose_boundary_velocities
 from ..fracture import (FractureModel, criterion_code, criterion_name, fracture_candidates,
                         stress_profile)
 from ..fracture import fracture_model as make_fracture_model
@@ -22,6 +21,7 @@ from ..material import ParameterError, require_nonnegative, require_positive
 from ..resolution import auto_time_step
 from ..resources import CASCADE_WINDOW, COMPANION_HISTORY_BYTES, RunPlan, cascade_plan, check_plan, companion_every
 from ..rod import Rod
+from ..solvers.driver import Driver, chunk_steps, sample_steps
 from ..strength import check_modulus, check_strength_disorder, joint_segment_lengths, weibull_strengths
 
 from .result import CascadeResult, CascadeSettings, FractureEvent
@@ -95,12 +95,8 @@ def joint_stresses(rod: Rod, boundary, material, criterion: str) -> np.ndarray:
 
 
 def joint_energy(rod: Rod, vertex: int) -> float:
-    """Bending plus twist energy stored at one joint, EI |kb|^2 / l + GJ m^2 / l [J]."""
-    mat = rod.material
-    vor = rod.rest_lengths[vertex - 1] + rod.rest_lengths[vertex]
-    kb2 = float(np.sum(rod.curvature_binormal[vertex] ** 2))
-    m = rod.twist[vertex] - rod.twist[vertex - 1] + rod.reference_twist[vertex]
-    return (mat.bending_stiffness * kb2 + mat.twist_stiffness * m * m) / vor
+    """Elastic energy stored at one joint [J] (the rod model's joint_energy)."""
+    return rod.model.joint_energy(rod, vertex)
 
 
 def _freeze_loose_pieces(rod: Rod, bc: Assembled) -> float:
@@ -171,17 +167,8 @@ class _Opening:
 
 def _start_opening(state: Rod, vertex: int, step: int, dt: float, opening_time: float,
                    event: int) -> _Opening:
-    """The crack-start moments of a joint: 2 EI kb / l and 2 GJ m / l, and its energies."""
-    mat = state.material
-    vor = state.rest_lengths[vertex - 1] + state.rest_lengths[vertex]
-    kb = state.curvature_binormal[vertex]
-    twist = state.twist[vertex] - state.twist[vertex - 1] + state.reference_twist[vertex]
-    cb, ct = mat.bending_stiffness / vor, mat.twist_stiffness / vor
-    moments = np.zeros(kernels.N_COH_REAL)
-    moments[0:3] = 2.0 * cb * kb
-    moments[kernels.COH_T0] = 2.0 * ct * twist
-    moments[kernels.COH_EB0] = cb * float(kb @ kb)
-    moments[kernels.COH_ET0] = ct * twist * twist
+    """A crack starting at a joint: the model's crack-start moments and energies, from step on."""
+    moments = state.model.crack_start(state, vertex)
     moments[kernels.COH_START] = step * dt
     n_open = max(1, int(np.ceil(opening_time / dt - 1e-9)))
     q0 = moments[kernels.COH_EB0] + moments[kernels.COH_ET0]
@@ -249,19 +236,16 @@ class _CascadeRun:
                                       np.array([o.state for o in self.openings]), opening_time)
         else:
             cracks = kernels.no_openings()._replace(opening_time=opening_time)
-        clock = kernels.clock(0.0, dt, self.step, target, every, 100,
-                              self.skip_entry and not final_sample)
-        status, self.step, got, vertex, stress = kernels.integrate(
-            state.geometry(), state.inertia(), kernels.constants(state.material),
-            kernels.boundary(self.bc), rule, cracks, hist, clock, self.energy)
+        fixed = (*state.model.containers(state), kernels.boundary(self.bc), rule, cracks, hist)
+        driver = Driver(dt, every, what="cascade")
+        call = driver.call(state, lambda clock: (*fixed, clock, self.energy), self.step, target,
+                           self.skip_entry and not final_sample)
+        self.step = call.step
         for o, row in zip(self.openings, cracks.state):
             o.state = row.copy()
-        if status not in (kernels.STATUS_OK, kernels.STATUS_STOPPED, kernels.STATUS_OPENED):
-            raise SimulationError(blow_up_message("cascade", status, self.step, self.step * dt, dt,
-                                                  state))
-        self.segments.append(_Segment(History(*(a[:got] for a in hist[:-1])), len(self.inserts)))
+        self.segments.append(_Segment(History(*(a[:call.n_samples] for a in hist[:-1])), len(self.inserts)))
         self.skip_entry = True
-        return status, int(vertex), float(stress)
+        return call.status, call.vertex, call.stress
 
     def end_step(self, n_steps: int) -> int:
         """The step the run ends at: n_steps, or the cascade window's end where it comes first and
@@ -416,8 +400,7 @@ def run_cascade(rod: Rod, boundary, sigma_c, min_fragment_length: float, *,
         if isinstance(sigma_c, str):
             raise ParameterError("strengths go with a critical stress sigma_c, not with 'replay' (which scales them)")
     n_steps = int(round(duration / dt))
-    sample_every = 1 if sample_interval is None else max(
-        1, int(round(require_positive("sample_interval", sample_interval, "s") / dt)))
+    sample_every = sample_steps(dt, n_steps, sample_interval)
     check_plan(cascade_plan(rod.material, rod.n_vertices, dt, duration, sample_interval, model, lam, measure_C))
     rng = np.random.default_rng(check_seed(seed))
     mat = rod.material

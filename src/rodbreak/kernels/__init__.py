@@ -8,8 +8,8 @@ are both edges; it carries the curvature binormal kb[i] and the reference twist 
 
 Modules, bottom up: layout (constants), arrays (the named containers every compiled function
 takes, and their builders), frames (tangents, transport, curvature and twist density), elastic
-(each energy term with its gradient and Hessian), fracture (the criteria and the fracture rule),
-loop (the time loop); jit says how they are compiled (cached on disk; an inner kernel, such as
+(each energy term with its gradient and Hessian), fracture (how an opening crack sheds its moments),
+loop (one step, the state on entry, a sample: the time loop itself is solvers.loop_template); jit says how they are compiled (cached on disk; an inner kernel, such as
 verlet_step, record_sample or cross3, is callable only from other kernels).
 """
 
@@ -20,16 +20,15 @@ from .arrays import (Boundary, Clock, Constants, FractureRule, Geometry, History
 from .elastic import (BANDWIDTH, DOF_PER_VERTEX, add_joint_moment, assemble_hessian, deinterleave,
                       eliminate_dofs, interleave, internal_forces)
 from .fracture import (COH_EB0, COH_END_STEP, COH_ET0, COH_LAST_Q, COH_LAST_SCALE, COH_START,
-                       COH_T0, COH_VERTEX, COH_WORK, N_COH_REAL, NO_FRACTURE, cohesive_forces,
-                       find_fracture, find_fracture_averaged, joint_stress_squared,
-                       release_scale, stress_squared)
-from .frames import (cross3, joint_curvature, joint_curvature_squared, joint_measures, joint_twist_density, signed_angle,
-                     stage_offset, stage_twist, transport, update_frames, wrap_near)
+                       COH_T0, COH_VERTEX, COH_WORK, N_COH_REAL, cohesive_forces, release_scale)
+from .frames import (cross3, joint_curvature, joint_curvature_squared, joint_measures, joint_measures_at,
+                     joint_twist_density, signed_angle, stage_offset, stage_twist, transport,
+                     update_frames, wrap_near)
 from .layout import (E_BEND, E_DISSIPATED, E_KIN_ROT, E_KIN_TRANS, E_STRETCH, E_TWIST, FAST,
                      MAX_STRAIN, N_ENERGY, STATUS_BLOWUP, STATUS_NONFINITE, STATUS_OK,
                      STATUS_OPENED, STATUS_STOPPED)
-from .loop import (apply_constraints, integrate, integrate_each, integrate_each_threaded, kinetic_energy,
-                   record_sample, state_is_bad, verlet_step)
+from .loop import (apply_constraints, force_buffers, kinetic_energy, prepare, record_sample, state_is_bad,
+                   verlet_step)
 
 __all__ = ["Boundary", "Clock", "Constants", "FractureRule", "Geometry", "HistoryBuffers", "Inertia",
            "Openings", "boundary", "clock", "constants", "fracture_rule", "frames_of", "geometry",
@@ -37,12 +36,10 @@ __all__ = ["Boundary", "Clock", "Constants", "FractureRule", "Geometry", "Histor
            "tail", "BANDWIDTH", "DOF_PER_VERTEX", "add_joint_moment", "assemble_hessian",
            "deinterleave", "eliminate_dofs", "interleave", "internal_forces", "COH_EB0",
            "COH_END_STEP", "COH_ET0", "COH_LAST_Q", "COH_LAST_SCALE", "COH_START", "COH_T0",
-           "COH_VERTEX", "COH_WORK", "N_COH_REAL", "NO_FRACTURE", "cohesive_forces",
-           "find_fracture", "find_fracture_averaged", "joint_stress_squared", "release_scale",
-           "stress_squared", "cross3", "joint_curvature", "joint_curvature_squared", "joint_measures", "joint_twist_density",
-           "signed_angle", "stage_offset", "stage_twist", "transport", "update_frames",
+           "COH_VERTEX", "COH_WORK", "N_COH_REAL", "cohesive_forces", "release_scale",
+           "cross3", "joint_curvature", "joint_curvature_squared", "joint_measures", "joint_measures_at",
+           "joint_twist_density", "signed_angle", "stage_offset", "stage_twist", "transport", "update_frames",
            "wrap_near", "E_BEND", "E_DISSIPATED", "E_KIN_ROT", "E_KIN_TRANS", "E_STRETCH",
            "E_TWIST", "FAST", "MAX_STRAIN", "N_ENERGY", "STATUS_BLOWUP", "STATUS_NONFINITE",
-           "STATUS_OK", "STATUS_OPENED", "STATUS_STOPPED", "apply_constraints", "integrate",
-           "integrate_each", "integrate_each_threaded",
-           "kinetic_energy", "record_sample", "state_is_bad", "verlet_step"]
+           "STATUS_OK", "STATUS_OPENED", "STATUS_STOPPED", "apply_constraints", "force_buffers",
+           "kinetic_energy", "prepare", "record_sample", "state_is_bad", "verlet_step"]

@@ -14,37 +14,34 @@ from typing import NamedTuple
 
 import numpy as np
 
-
-class Geometry(NamedTuple):
-    """The configuration and its frames, what the elastic energy depends on (SI units)."""
-
-    x: np.ndarray            # (M, 3) vertex positions [m]
-    theta: np.ndarray        # (M-1,) twist angles of the material frames [rad]
-    d1: np.ndarray           # (M-1, 3) reference directors (time-parallel transported)
-    tangent: np.ndarray      # (M-1, 3) unit edge tangents
-    length: np.ndarray       # (M-1,) current edge lengths [m]
-    kb: np.ndarray           # (M, 3) curvature binormals (zero at ends and cracks)
-    ref_twist: np.ndarray    # (M,) reference twist at the joints [rad]
-    link_on: np.ndarray      # (M-1,) bool: the link is a material edge (False: a crack's gap)
-    rest_length: np.ndarray  # (M-1,) rest lengths [m]
-    ref_cos: np.ndarray      # (M,) cos(ref_twist), kept with it by update_frames
-    ref_sin: np.ndarray      # (M,) sin(ref_twist)
-    inv_length: np.ndarray   # (M-1,) 1 / length [1/m], kept with it by update_frames (0 at gaps)
-    inv_rest_length: np.ndarray   # (M-1,) 1 / rest_length [1/m] (0 at gaps)
-    inv_joint_length: np.ndarray  # (M,) 1 / (lbar_{i-1} + lbar_i) at joints [1/m] (0 elsewhere)
+from ..rods.der.state import STATE
 
 
-class Inertia(NamedTuple):
-    """Velocities, masses and what is held still."""
+def _container(name: str, container: str, extra: tuple[tuple[str, str], ...]) -> type:
+    """A NamedTuple of the state fields a container takes (rods.der.state.STATE, by their kernel
+    names) followed by the arrays the kernels keep with them (extra: (name, description))."""
+    fields = [(f.kernel, f"{f.description} {f.shape_text()}" + (f" [{f.unit}]" if f.unit else ""))
+              for f in STATE.in_container(container)] + list(extra)
+    cls = NamedTuple(name, [(field, np.ndarray) for field, _ in fields])
+    cls.__doc__ = f"The {container} arrays of the discrete elastic rod (SI units): " + "; ".join(
+        f"{field}: {text}" for field, text in fields) + "."
+    return cls
 
-    v: np.ndarray             # (M, 3) vertex velocities [m/s]
-    omega: np.ndarray         # (M-1,) twist rates [rad/s]
-    vertex_mass: np.ndarray   # (M,) lumped masses [kg]
-    link_inertia: np.ndarray  # (M-1,) polar moments of the edges [kg m^2]
-    frozen_vertex: np.ndarray  # (M,) bool: held still (a frozen fragment)
-    inv_mass: np.ndarray       # (M,) 1 / vertex_mass [1/kg], 0 for a massless or frozen vertex
-    inv_inertia: np.ndarray    # (M-1,) 1 / link_inertia, 0 where the link does not turn (a gap,
-                               # a frozen link)
+
+#: the configuration and its frames, what the elastic energy depends on
+Geometry = _container("Geometry", "geometry", (
+    ("ref_cos", "cos(ref_twist) (M,), kept with it by update_frames"),
+    ("ref_sin", "sin(ref_twist) (M,)"),
+    ("inv_length", "1 / length (M-1,) [1/m], kept with it by update_frames (0 at gaps)"),
+    ("inv_rest_length", "1 / rest_length (M-1,) [1/m] (0 at gaps)"),
+    ("inv_joint_length", "1 / (lbar_{i-1} + lbar_i) at joints (M,) [1/m] (0 elsewhere)")))
+
+#: velocities, masses and what is held still
+Inertia = _container("Inertia", "motion", (
+    ("vertex_mass", "lumped masses (M,) [kg]"),
+    ("link_inertia", "polar moments of the edges (M-1,) [kg m^2]"),
+    ("inv_mass", "1 / vertex_mass (M,) [1/kg], 0 for a massless or frozen vertex"),
+    ("inv_inertia", "1 / link_inertia (M-1,), 0 where the link does not turn (a gap, a frozen link)")))
 
 
 class Constants(NamedTuple):
@@ -131,8 +128,10 @@ def frames_of(x, theta, d1, tangent, length, kb, ref_twist, link_on, rest_length
     inv_joint = np.zeros(ref_twist.shape)
     joint = edge[:-1] & edge[1:]
     inv_joint[1:-1][joint] = 1.0 / (rest_length[:-1] + rest_length[1:])[joint]
-    return Geometry(x, theta, d1, tangent, length, kb, ref_twist, link_on, rest_length,
-                    np.cos(ref_twist), np.sin(ref_twist), inv_length, inv_rest, inv_joint)
+    return Geometry(x=x, theta=theta, d1=d1, tangent=tangent, length=length, kb=kb, ref_twist=ref_twist,
+                    link_on=link_on, rest_length=rest_length, ref_cos=np.cos(ref_twist),
+                    ref_sin=np.sin(ref_twist), inv_length=inv_length, inv_rest_length=inv_rest,
+                    inv_joint_length=inv_joint)
 
 
 def inertia(rod) -> Inertia:
@@ -141,8 +140,8 @@ def inertia(rod) -> Inertia:
     inv_mass = np.divide(1.0, mass, out=np.zeros_like(mass), where=(mass > 0.0) & ~rod.frozen_vertex)
     moving = rod.link_on & ~rod.frozen_link & (inertia > 0.0)
     inv_inertia = np.divide(1.0, inertia, out=np.zeros_like(inertia), where=moving)
-    return Inertia(rod.velocities, rod.twist_rate, mass, inertia, rod.frozen_vertex, inv_mass,
-                   inv_inertia)
+    return Inertia(v=rod.velocities, omega=rod.twist_rate, frozen_vertex=rod.frozen_vertex,
+                   vertex_mass=mass, link_inertia=inertia, inv_mass=inv_mass, inv_inertia=inv_inertia)
 
 
 def constants(material) -> Constants:

@@ -174,6 +174,14 @@ def joint_twist_density(i, theta, ref_twist, inv_joint_length):
     return 2.0 * (theta[i] - theta[i - 1] + ref_twist[i]) * inv_joint_length[i]
 
 
+@kernel(inline="always")
+def joint_measures_at(geo, i):
+    """(curvature squared [1/m^2], twist density [rad/m]) at joint i of a Geometry: what the
+    stress criteria read (model.criteria)."""
+    return (joint_curvature_squared(i, geo.kb, geo.inv_joint_length),
+            joint_twist_density(i, geo.theta, geo.ref_twist, geo.inv_joint_length))
+
+
 @inner_kernel()
 def joint_curvatures(geo, curvature):
     """Curvature [1/m] at each vertex (M,) of a Geometry, zero where undefined (joint_measures

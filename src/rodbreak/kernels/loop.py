@@ -1,5 +1,5 @@
-"""The compiled time loop: velocity Verlet for the damped Kirchhoff equations (paper Eq. 1), the
-fracture rule checked before every step, samples written into the history buffers.
+"""The discrete elastic rod's part of the compiled time loop (solvers.loop_template is the loop):
+velocity Verlet for the damped Kirchhoff equations (paper Eq. 1), the state on entry, the samples.
 
 The twist damping 4 b rho I omega_3 (Eq. 1b; per edge 2 b times its polar inertia times
 d theta / dt) is integrated exactly in two half steps around each Verlet step. Rotary inertia
@@ -13,14 +13,13 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import prange
 
 from .elastic import internal_forces
-from .fracture import COH_END_STEP, cohesive_forces, find_fracture_averaged
+from .fracture import cohesive_forces
 from .frames import joint_curvatures, joint_measures, update_frames
 from .jit import inner_kernel, kernel
-from .layout import (E_DISSIPATED, E_KIN_ROT, E_KIN_TRANS, FAST, MAX_STRAIN, N_ENERGY,
-                     STATUS_BLOWUP, STATUS_NONFINITE, STATUS_OK, STATUS_OPENED, STATUS_STOPPED)
+from .layout import (E_DISSIPATED, E_KIN_ROT, E_KIN_TRANS, FAST, MAX_STRAIN, N_ENERGY, STATUS_BLOWUP,
+                     STATUS_NONFINITE, STATUS_OK)
 
 
 @inner_kernel()
@@ -144,21 +143,16 @@ def record_sample(k, time, geo, inr, bc, energy, hist):
         hist.energies[k, c] = energy[c]
 
 
-@kernel()
-def integrate(geo, inr, const, bc, rule, op, hist, clk, energy):
-    """Verlet steps clk.step0+1 .. clk.n_steps, with the fracture rule checked before every step if rule.on.
+@inner_kernel()
+def force_buffers(geo):
+    """Zeroed forces (M, 3) [N] and twist torques (M-1,) [N m] of a Geometry."""
+    return np.zeros((geo.x.shape[0], 3)), np.zeros(geo.theta.shape[0])
 
-    Stops as soon as a candidate joint reaches its critical stress (returns it, the state
-    unchanged after the check) or at n_steps. Samples at global steps divisible by sample_every
-    (not the entry step if skip_entry_sample); energy[E_DISSIPATED] carries over between calls.
-    Opening cracks carry their decaying moments; the loop returns STATUS_OPENED with vertex = k
-    when crack k is through. The criterion averages the stress over the checks held in
-    rule.ring (find_fracture_averaged). Returns (status, step, n_samples, vertex, stress).
-    """
-    t0, dt, step0, n_steps = clk.t0, clk.dt, clk.step0, clk.n_steps
-    n = geo.x.shape[0]
-    force = np.zeros((n, 3))
-    torque = np.zeros(geo.theta.shape[0])
+
+@inner_kernel()
+def prepare(geo, inr, const, bc, op, time, force, torque, energy):
+    """The state on entry to the loop: constraints imposed (frozen vertices still, gaps and frozen
+    links unturned), frames, forces, torques and energies (opening cracks' moments at time [s])."""
     apply_constraints(inr, bc)  # the steps keep frozen vertices still from here on
     for j in range(geo.theta.shape[0]):
         if inr.inv_inertia[j] == 0.0:
@@ -166,55 +160,4 @@ def integrate(geo, inr, const, bc, rule, op, hist, clk, energy):
     update_frames(geo)
     internal_forces(geo, const.stiffness, bc, force, torque, energy)
     if op.steps.shape[0] > 0:
-        cohesive_forces(op, t0 + step0 * dt, geo, const.stiffness, force, torque, energy, np.bool_(False))
-    step = step0
-    n_samples = np.int64(0)  # (an int64 from the start: record_sample compiles once, not for the literal 0 too)
-    while True:
-        if step % clk.sample_every == 0 and n_samples < hist.times.shape[0] and (
-                step > step0 or not clk.skip_entry_sample):
-            record_sample(n_samples, t0 + step * dt, geo, inr, bc, energy, hist)
-            n_samples += 1
-        if rule.on:
-            vertex, stress = find_fracture_averaged(rule, geo, step)
-            if vertex >= 0:
-                status = state_is_bad(geo)
-                if status != STATUS_OK:
-                    return status, step, n_samples, -1, 0.0
-                return STATUS_STOPPED, step, n_samples, vertex, stress
-        if step >= n_steps:
-            return STATUS_OK, step, n_samples, -1, 0.0
-        verlet_step(geo, inr, const, bc, op, dt, t0 + (step + 1) * dt, force, torque, energy)
-        step += 1
-        if step % clk.check_every == 0 or step == n_steps:
-            status = state_is_bad(geo)
-            if status != STATUS_OK:
-                return status, step, n_samples, -1, 0.0
-        for k in range(op.steps.shape[0]):
-            if step >= op.steps[k, COH_END_STEP]:
-                status = state_is_bad(geo)
-                if status != STATUS_OK:
-                    return status, step, n_samples, -1, 0.0
-                return STATUS_OPENED, step, n_samples, k, 0.0
-
-
-@kernel()
-def integrate_each(runs, out):
-    """integrate for every run of a typed list of (geo, inr, const, bc, rule, op, hist, clk,
-    energy) tuples, one after the other; out (R, 5) gets each call's (status, step, n_samples,
-    vertex, stress)."""
-    for k in range(len(runs)):
-        geo, inr, const, bc, rule, op, hist, clk, energy = runs[k]
-        status, step, n_samples, vertex, stress = integrate(geo, inr, const, bc, rule, op, hist,
-                                                           clk, energy)
-        out[k, 0], out[k, 1], out[k, 2], out[k, 3], out[k, 4] = status, step, n_samples, vertex, stress
-
-
-@kernel(parallel=True)
-def integrate_each_threaded(runs, out):
-    """integrate_each with the runs spread over numba's threads (prange): the same results."""
-    for k in prange(len(runs)):
-        geo, inr, const, bc, rule, op, hist, clk, energy = runs[np.int64(k)]
-        status, step, n_samples, vertex, stress = integrate(geo, inr, const, bc, rule, op, hist,
-                                                           clk, energy)
-        out[k, 0], out[k, 1], out[k, 2], out[k, 3], out[k, 4] = status, step, n_samples, vertex, stress
-
+        cohesive_forces(op, time, geo, const.stiffness, force, torque, energy, np.bool_(False))
