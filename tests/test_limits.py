@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import rodbreak as rb
+from rodbreak.solvers import driver
 from rodbreak import cascade, cli, dynamics, io
 
 MAT = rb.spaghetti()
@@ -18,8 +19,8 @@ def test_compiled_loop_in_chunks_gives_the_same_cascade_and_run(monkeypatch):
     whole = cascade.run_cascade(eq.rod, eq.boundary, "replay", 0.036, dt=1e-6, fracture_model="paper",
                                 stop_when_done=False, duration=5e-4)
     free = rb.simulate(eq.rod, eq.boundary, n_steps=3000, dt=1e-6, sample_interval=1e-5)
-    monkeypatch.setattr(dynamics, "CHUNK_VERTEX_STEPS", 1)  # 1000-step chunks
-    assert dynamics.chunk_steps(51) == 1000
+    monkeypatch.setattr(driver, "CHUNK_VERTEX_STEPS", 1)  # 1000-step chunks
+    assert driver.chunk_steps(51) == 1000
     parts = cascade.run_cascade(eq.rod, eq.boundary, "replay", 0.036, dt=1e-6, fracture_model="paper",
                                 stop_when_done=False, duration=5e-4)
     assert [e.as_dict() for e in parts.events] == [e.as_dict() for e in whole.events]

@@ -9,13 +9,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from .material import Material, ParameterError
+from .rods.der.state import SAMPLES
 
 ENERGY_NAMES = ("kinetic_translational", "kinetic_rotational", "stretch", "bend", "twist",
                 "dissipated")
 ENERGY_GROUPS = {"kinetic": (0, 1), "elastic": (2, 3, 4), "total": (0, 1, 2, 3, 4)}
-#: the arrays of a history and their units
-HISTORY_FIELDS = {"times": "s", "positions": "m", "twist": "rad", "curvature": "1/m",
-                  "twist_density": "rad/m", "energies": "J"}
+#: the arrays of a history and their units (the rod model's samples)
+HISTORY_FIELDS = {f.name: f.unit for f in SAMPLES}
 
 
 def energy_history(energies: np.ndarray, name: str) -> np.ndarray:

@@ -14,6 +14,7 @@ import numpy as np
 
 from ..history import ENERGY_NAMES, History, material_of, result_arc_length
 from ..material import Material, ParameterError
+from ..rods.der.state import STATE
 
 from .files import atomic_hdf5
 
@@ -34,9 +35,8 @@ MATERIAL_UNITS = {"length": "m", "radius": "m", "density": "kg/m^3", "youngs_mod
                   "poisson_ratio": "1", "twist_damping": "1/s", "critical_stress": "Pa",
                   "min_fragment_length": "m", "name": ""}
 
-#: The arrays of a Rod state stored in /final and /initial.
-ROD_ARRAYS = ("positions", "velocities", "twist", "twist_rate", "d1", "tangents", "link_on",
-              "rest_lengths", "reference_twist", "frozen_vertex", "frozen_link")
+#: The arrays of a Rod state stored in /final and /initial (the rod model's stored state fields).
+ROD_ARRAYS = STATE.names(stored=True)
 
 #: Compound type of the /events table (SI: s, m, Pa, Pa, index, J).
 EVENT_DTYPE = np.dtype([("time", "<f8"), ("position", "<f8"), ("stress", "<f8"),

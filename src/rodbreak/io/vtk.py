@@ -28,20 +28,22 @@ import numpy as np
 
 from ..history import history_stress, open_cracks, pieces_at, result_arc_length, sample_indices
 from ..material import ParameterError
+from ..rods.der.state import SAMPLES
 
 from .files import atomic_hdf5, atomic_write
 
 
+#: the sampled fields written as point data: sample name -> VTK name (the rod model's samples)
+VTK_SAMPLES = {f.name: f.vtk for f in SAMPLES if f.vtk}
 #: VTK point-data array names (units in the names, as ParaView shows them).
-VTK_STRESS, VTK_CURVATURE = "effective_stress_Pa", "curvature_per_m"
-
-VTK_TWIST_DENSITY, VTK_ARC_LENGTH = "twist_density_rad_per_m", "arc_length_m"
+VTK_STRESS, VTK_ARC_LENGTH = "effective_stress_Pa", "arc_length_m"
+VTK_CURVATURE, VTK_TWIST_DENSITY = VTK_SAMPLES["curvature"], VTK_SAMPLES["twist_density"]
 
 #: point- and cell-data name of the piece index (0, 1, ... along the rod)
 VTK_PIECE = "piece"
 
 #: the SI unit of each array, stored as the 'units' attribute of its VTKHDF dataset
-VTK_UNITS = {VTK_STRESS: "Pa", VTK_CURVATURE: "1/m", VTK_TWIST_DENSITY: "rad/m", VTK_ARC_LENGTH: "m",
+VTK_UNITS = {VTK_STRESS: "Pa", **{f.vtk: f.unit for f in SAMPLES if f.vtk}, VTK_ARC_LENGTH: "m",
              VTK_PIECE: "", "Points": "m"}
 
 #: the VTKHDF version written: 2.0 is the first with temporal PolyData (VTK 9.3, ParaView 5.12)
@@ -365,6 +367,11 @@ def _series_frames(result, frames) -> list[dict]:
     return out
 
 
+def _sampled(result, at) -> dict:
+    """The point data of the sampled fields (VTK_SAMPLES) at sample index or indices `at`."""
+    return {vtk: np.asarray(getattr(result, name))[at] for name, vtk in VTK_SAMPLES.items()}
+
+
 def write_vtk_series(result, path, *, frames=None) -> Path:
     """Write the centre line at the chosen samples (frames: None all, int count, or indices) for
     ParaView; returns path. path '.vtkhdf': one VTKHDF time series (samples in time order);
@@ -387,8 +394,7 @@ def write_vtk_series(result, path, *, frames=None) -> Path:
         at = [f["k"] for f in frames]
         return write_vtkhdf(path, [f["time"] for f in frames], np.asarray(result.positions)[at],
                             [f["lines"] for f in frames],
-                            point_data={VTK_STRESS: stress[at], VTK_CURVATURE: np.asarray(result.curvature)[at],
-                                        VTK_TWIST_DENSITY: np.asarray(result.twist_density)[at],
+                            point_data={VTK_STRESS: stress[at], **_sampled(result, at),
                                         VTK_ARC_LENGTH: arc, VTK_PIECE: np.stack([f["piece"] for f in frames])},
                             cell_data={VTK_PIECE: [np.arange(len(f["lines"])) for f in frames]})
     entries = []
@@ -396,8 +402,7 @@ def write_vtk_series(result, path, *, frames=None) -> Path:
         k = frame["k"]
         name = f"{path.stem}_{k:05d}.vtp"
         write_vtp(path.parent / name, result.positions[k], frame["lines"],
-                  point_data={VTK_STRESS: stress[k], VTK_CURVATURE: result.curvature[k],
-                              VTK_TWIST_DENSITY: result.twist_density[k], VTK_ARC_LENGTH: arc,
+                  point_data={VTK_STRESS: stress[k], **_sampled(result, k), VTK_ARC_LENGTH: arc,
                               VTK_PIECE: frame["piece"]},
                   cell_data={VTK_PIECE: np.arange(len(frame["lines"]))}, time=frame["time"])
         entries.append((frame["time"], name))

@@ -22,7 +22,7 @@ from .elastic import (BANDWIDTH, DOF_PER_VERTEX, add_joint_moment, assemble_hess
 from .fracture import (COH_EB0, COH_END_STEP, COH_ET0, COH_LAST_Q, COH_LAST_SCALE, COH_START,
                        COH_T0, COH_VERTEX, COH_WORK, N_COH_REAL, cohesive_forces, release_scale)
 from .frames import (cross3, joint_curvature, joint_curvature_squared, joint_measures, joint_measures_at,
-                     joint_twist_density, signed_angle, stage_offset, stage_twist, transport,
+                     joint_twist, joint_twist_density, signed_angle, stage_offset, stage_twist, transport,
                      update_frames, wrap_near)
 from .layout import (E_BEND, E_DISSIPATED, E_KIN_ROT, E_KIN_TRANS, E_STRETCH, E_TWIST, FAST,
                      MAX_STRAIN, N_ENERGY, STATUS_BLOWUP, STATUS_NONFINITE, STATUS_OK,
@@ -37,7 +37,7 @@ __all__ = ["Boundary", "Clock", "Constants", "FractureRule", "Geometry", "Histor
            "deinterleave", "eliminate_dofs", "interleave", "internal_forces", "COH_EB0",
            "COH_END_STEP", "COH_ET0", "COH_LAST_Q", "COH_LAST_SCALE", "COH_START", "COH_T0",
            "COH_VERTEX", "COH_WORK", "N_COH_REAL", "cohesive_forces", "release_scale",
-           "cross3", "joint_curvature", "joint_curvature_squared", "joint_measures", "joint_measures_at",
+           "cross3", "joint_curvature", "joint_curvature_squared", "joint_measures", "joint_measures_at", "joint_twist",
            "joint_twist_density", "signed_angle", "stage_offset", "stage_twist", "transport", "update_frames",
            "wrap_near", "E_BEND", "E_DISSIPATED", "E_KIN_ROT", "E_KIN_TRANS", "E_STRETCH",
            "E_TWIST", "FAST", "MAX_STRAIN", "N_ENERGY", "STATUS_BLOWUP", "STATUS_NONFINITE",

@@ -41,7 +41,7 @@ import math
 
 import numpy as np
 
-from .frames import cross3, stage_twist
+from .frames import cross3, joint_twist, stage_twist
 from .jit import inner_kernel, kernel
 from .layout import E_BEND, E_STRETCH, E_TWIST, FAST
 
@@ -157,7 +157,7 @@ def internal_forces(geo, stiffness, bc, force, torque, energy):
         gby = gb * (2.0 * kay - sy)
         gbz = gb * (2.0 * kaz - sz)
         # twist: m = theta_i - theta_{i-1} + ref_twist_i, dm/de_{i-1} = kb / (2|a|), dm/de_i = kb / (2|b|)
-        m = theta[i] - theta[i - 1] + ref_twist[i]
+        m = joint_twist(i, theta, ref_twist)
         ct = gj * inv_vor
         e_twist += ct * m * m
         dedm = 2.0 * ct * m
@@ -404,7 +404,7 @@ def assemble_hessian(geo, stiffness, stage_link, band):
         vor = rest_length[i - 1] + rest_length[i]
         curvature_binormal_jacobian(a, b, kv, jac)
         bend_hessian(a, b, kv, ei / vor, jac, hb)
-        m = theta[i] - theta[i - 1] + ref_twist[i]
+        m = joint_twist(i, theta, ref_twist)
         twist_hessian(a, b, kv, m, gj / vor, jac, ht)
         for p in range(6):
             for q in range(6):

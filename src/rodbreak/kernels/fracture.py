@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 
 from .elastic import add_joint_moment
+from .frames import joint_twist
 from .jit import kernel
 from .layout import E_BEND, E_TWIST, FAST
 
@@ -48,7 +49,7 @@ def cohesive_forces(op, time, geo, stiffness, force, torque, energy, accumulate)
         kx, ky, kz = kb[i, 0], kb[i, 1], kb[i, 2]
         vor = rest_length[i - 1] + rest_length[i]
         cb, ct = ei / vor, gj / vor
-        m = theta[i] - theta[i - 1] + ref_twist[i]
+        m = joint_twist(i, theta, ref_twist)
         g = release_scale(time, coh_real[k, COH_START], opening_time)
         mx = g * coh_real[k, 0] - 2.0 * cb * kx
         my = g * coh_real[k, 1] - 2.0 * cb * ky

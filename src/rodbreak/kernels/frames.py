@@ -169,9 +169,15 @@ def joint_curvature(i, kb, inv_joint_length):
 
 
 @kernel(inline="always")
+def joint_twist(i, theta, ref_twist):
+    """The twist m_i = theta_i - theta_{i-1} + ref_twist_i at joint i [rad]: the one place it is written."""
+    return theta[i] - theta[i - 1] + ref_twist[i]
+
+
+@kernel(inline="always")
 def joint_twist_density(i, theta, ref_twist, inv_joint_length):
-    """Twist density at joint i, 2 m_i / (lbar_{i-1} + lbar_i) [rad/m], m_i = theta_i - theta_{i-1} + ref_twist_i."""
-    return 2.0 * (theta[i] - theta[i - 1] + ref_twist[i]) * inv_joint_length[i]
+    """Twist density at joint i, 2 m_i / (lbar_{i-1} + lbar_i) [rad/m] (m_i: joint_twist)."""
+    return 2.0 * joint_twist(i, theta, ref_twist) * inv_joint_length[i]
 
 
 @kernel(inline="always")

@@ -46,7 +46,7 @@ class DiscreteElasticRod(RodModel):
         return rod.split_at(vertex)
 
     def joint_twist(self, rod, vertex: int) -> float:
-        """The twist m_i = theta_i - theta_{i-1} + ref_twist_i of a joint [rad]."""
+        """The twist m_i = theta_i - theta_{i-1} + ref_twist_i of a joint [rad] (as kernels.joint_twist)."""
         return float(rod.twist[vertex] - rod.twist[vertex - 1] + rod.reference_twist[vertex])
 
     def crack_start(self, rod, vertex: int) -> np.ndarray:
