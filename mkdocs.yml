@@ -17,6 +17,7 @@ nav:
   - The fracture model: fracture_model.md
   - Command line: cli.md
   - Python API: api.md
+  - Adding a protocol: adding_a_protocol.md
   - File formats: formats.md
   - How to cite: cite.md
 

@@ -18,6 +18,7 @@ if TYPE_CHECKING:  # the same names, imported for type checkers and the API docs
     from .boundary import Clamped, Free, Hinged, Pinned
     from .cascade import CascadeResult, FractureEvent, predict, replay, run_cascade
     from .dynamics import DynamicsResult, SimulationError, simulate, simulate_many, stable_time_step
+    from .experiments_registry import Protocol, Setting, register_protocol
     from .material import Material, ParameterError, preset, spaghetti
     from .protocols import Quench, Release, run_point
     from .rod import Rod
@@ -36,6 +37,7 @@ _ORIGINS = {
                     ".statics"),
     **dict.fromkeys(("replay", "predict", "run_cascade", "CascadeResult", "FractureEvent"), ".cascade"),
     **dict.fromkeys(("Quench", "Release", "run_point"), ".protocols"),
+    **dict.fromkeys(("Protocol", "Setting", "register_protocol"), ".experiments_registry"),
 }
 
 __all__ = [*_ORIGINS, "__version__"]

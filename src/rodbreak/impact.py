@@ -19,22 +19,26 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
-import pandas as pd
-from scipy.signal import periodogram
 
-from .analysis import PowerLawFit, fit_power_law
 from .boundary import Pinned
 from .cascade import CascadeResult, check_seed, run_cascade, shape_imperfection
 from .cascade.run import CASCADE_WINDOW
+from .experiments_registry import PointContext, Protocol, Setting
 from .fracture import critical_stress_value, fracture_model
 from .material import Material, ParameterError, require_nonnegative, require_positive
-from .resolution import (EDGES_PER_WAVELENGTH, MAX_ELEMENTS, ResolutionWarning, auto_time_step,
-                         parse_elements, resolve)
+from .resolution import EDGES_PER_WAVELENGTH, MAX_ELEMENTS, ResolutionWarning, auto_time_step, parse_elements, resolve
 from .resources import RunPlan, cascade_plan, check_plan
 from .rod import Rod
 from .theory import buckling_growth_rate, buckling_wavelength, impact_load, impact_stress
+
+if TYPE_CHECKING:  # pandas and scipy.signal are imported where used (the protocol's import stays light)
+    import pandas as pd
+
+    from .analysis import PowerLawFit
+    from .protocols import PointSpec
 
 IMPACT_DRIVES = ("struck", "both")
 #: the minimum fragment length of an impact [m]: the fragments follow it (README, "Axial impact")
@@ -125,6 +129,77 @@ class Impact:
         return cascade_plan(mat, n + 1, dt, duration, interval, model, lam, False, "the impact",
                             (("raise", "speed"),) if self.duration is None else ())
 
+class ImpactProtocol(Protocol):
+    """The axial impact as a sweep protocol (Impact): a speed is required; lambda is the point's
+    min_fragment_length (default DEFAULT_MIN_FRAGMENT_LENGTH); no twist, shape disorder or frozen
+    fragments. Its results: impact_summary's theory and wavelength keys with the cascade's."""
+
+    name = "impact"
+    own_min_fragment_length = True
+    required = ("speed",)
+    settings: ClassVar[dict[str, Setting]] = {
+        "speed": Setting("speed", None, "impact speed V, e.g. 30m/s"),
+        "drive": Setting("str", "struck", "struck: the rod moves at V onto a held end; both: both ends driven "
+                         "towards each other at V/2", metavar="DRIVE"),
+        "imperfection": Setting("length", DEFAULT_IMPERFECTION, "RMS of the initial straightness error the "
+                                "buckling grows from, e.g. 1um"),
+    }
+    #: impact_summary's keys a point's results carry besides the cascade's
+    SUMMARY_KEYS = ("impact_stress_pa", "buckling_wavelength_m", "measured_buckling_wavelength_m",
+                    "mean_fragment_length_m", "median_fragment_length_m")
+
+    @classmethod
+    def parse(cls, params: dict, context: PointContext) -> tuple[dict, float, float]:
+        """(Impact's speed, drive, imperfection, critical_stress and lambda, lambda [m], sigma_c [Pa])
+        from params (taken out of it)."""
+        from .protocols import breakable
+
+        material, lam, cascade = context.material, context.min_fragment_length, context.cascade
+        if params.get("speed") is None:
+            raise ParameterError("protocol 'impact' needs a speed (e.g. speed = '30 m/s' in [grid] or [fixed])")
+        speed = impact_speed(material, params.pop("speed"))  # Impact's own range of speeds
+        drive = params.pop("drive", cls.settings["drive"].default)
+        if drive not in IMPACT_DRIVES:
+            raise ParameterError(f"drive must be one of {', '.join(map(repr, IMPACT_DRIVES))}, got {drive!r}")
+        if context.twist != 0.0 or cascade.get("shape_disorder", 0.0) or "freeze_fragments" in cascade:
+            raise ParameterError("protocol 'impact' takes no twist, shape_disorder or freeze_fragments")
+        imperfection = require_nonnegative("imperfection", params.pop("imperfection",
+                                                                      cls.settings["imperfection"].default), "m")
+        lam = DEFAULT_MIN_FRAGMENT_LENGTH if lam is None else require_positive("min_fragment_length", lam, "m")
+        breakable(lam, material)
+        sigma_c = params.pop("sigma_c", None)
+        sigma = critical_stress_value(sigma_c, material)
+        return ({"speed": speed, "drive": drive, "imperfection": imperfection, "critical_stress": sigma_c,
+                 "min_fragment_length": lam}, lam, sigma)
+
+    @staticmethod
+    def _impact(spec: "PointSpec") -> tuple[Impact, dict]:
+        """(the point's Impact, the cascade options its run takes besides)."""
+        settings = {k: v for k, v in spec.settings.items() if k != "twist"}
+        options = dict(settings.pop("cascade"))
+        timing = {k: options.pop(k) for k in ("seed", "duration", "dt", "cascade_window") if k in options}
+        return Impact(spec.material, **settings, **timing), options
+
+    @classmethod
+    def run(cls, spec: "PointSpec", ladders=None) -> CascadeResult:
+        """Impact.run of the point (ladders unused)."""
+        impact, options = cls._impact(spec)
+        return impact.run(**options)
+
+    @classmethod
+    def plan(cls, spec: "PointSpec") -> RunPlan:
+        """Impact.plan of the point."""
+        return cls._impact(spec)[0].plan()
+
+    @classmethod
+    def summary(cls, result: CascadeResult) -> dict:
+        """impact_summary's theory and wavelength keys (SUMMARY_KEYS), then the cascade's results."""
+        from .protocols import cascade_point_summary
+
+        extra = impact_summary(result)
+        return {**{k: extra[k] for k in cls.SUMMARY_KEYS}, **cascade_point_summary(result)}
+
+
 def impact_speed(material: Material, speed: float) -> float:
     """V [m/s] of an impact, ParameterError unless in (0, MAX_SPEED_FRACTION of the axial wave speed]."""
     speed = require_positive("speed", speed, "m/s")
@@ -186,6 +261,8 @@ def measured_buckling_wavelength(result: CascadeResult) -> float | None:
     carries half of it until the waves meet), among wavelengths of at most half the stretch; None
     where no stretch of COMPRESSED_WAVELENGTHS theoretical wavelengths is compressed or the rod
     has not left the straight line."""
+    from scipy.signal import periodogram
+
     mat = result.initial.material
     times = result.times
     first = result.events[0].time if result.events else times[-1]
@@ -260,7 +337,7 @@ def impact_sweep(material: Material, speeds, samples: int = 3, seed: int = 0, **
         for k in range(int(samples)):
             result = Impact(material, float(speed), seed=seed + k, **settings).run()
             rows.append({**impact_summary(result), "sample": k})
-    return pd.DataFrame(rows)
+    return pandas.DataFrame(rows)
 
 
 def impact_exponent(table: pd.DataFrame, length: str = "mean_fragment_length_m") -> PowerLawFit:
@@ -268,9 +345,13 @@ def impact_exponent(table: pd.DataFrame, length: str = "mean_fragment_length_m")
     means of the broken runs where it is defined (weighted by their standard errors where each
     speed has several): p with its standard error, to compare with Gladden et al.'s -1/2. The
     length is a fragment length or measured_buckling_wavelength_m."""
+    import pandas
+
+    from .analysis import fit_power_law
+
     if length not in table:
         raise ParameterError(f"length must be a column of the table, got {length!r}")
-    broken = table[(table["n_fragments"] >= 2) & np.isfinite(pd.to_numeric(table[length], errors="coerce"))]
+    broken = table[(table["n_fragments"] >= 2) & np.isfinite(pandas.to_numeric(table[length], errors="coerce"))]
     groups = broken.groupby("speed_m_s")[length]
     means, counts = groups.mean(), groups.count()
     if len(means) < 3:

@@ -1,14 +1,17 @@
 """The experiments beyond a single twist-then-bend trial (cascade.replay, cascade.predict): the
 quench, a frozen dataclass of its settings with a run() method (the sudden release and the axial
-impact live in release.py and impact.py); and the sweep's unit of work, `run_point`, which turns
-a flat dict of settings (protocol 'twist', 'quench' or 'impact') into a flat dict of results
-through one parser, `point_spec`.
+impact live in release.py and impact.py); the built-in protocols' classes (TwistProtocol,
+QuenchProtocol here, ImpactProtocol and ReleaseProtocol with their experiments), registered in
+experiments_registry; and the sweep's unit of work, `run_point`, which turns a flat dict of settings
+(protocol 'twist', 'quench', 'impact' or any registered one) into a flat dict of results through one
+parser, `point_spec`, and the protocol's own parse, run and summary.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from typing import ClassVar
 
 import numpy as np
 
@@ -16,15 +19,16 @@ from .boundary import Hinged
 from .cascade import CascadeResult, imperfect_equilibrium, predict, replay, run_cascade
 from .cascade.experiments import weakest_link_fracture
 from .cascade.run import CASCADE_WINDOW, check_strength_options, uniform_strength
+from .experiments_registry import (GROUPS, POINT_KINDS, SETTINGS, PointContext, Protocol, Setting, default,
+                                   protocol_class, protocol_names, register_protocol)
 from .fracture import FractureModel, critical_stress_value, fracture_model
-from .release import Release, ReleaseResult
+from .impact import ImpactProtocol
 from .material import Material, ParameterError, preset, require_nonnegative, require_positive
+from .release import Release, ReleaseProtocol, ReleaseResult
 from .resolution import parse_elements, resolve
 from .resources import RunPlan, cascade_plan, check_plan, options_plan
-from .theory import (REFERENCE_FRAGMENT_LENGTH, REFERENCE_SPEED, kinetic_to_bending_ratio,
-                     quench_fragment_length)
 from .statics import LoadingLadders, end_distance_derivative, equilibrium, fracture_end_distance
-
+from .theory import REFERENCE_FRAGMENT_LENGTH, REFERENCE_SPEED, kinetic_to_bending_ratio, quench_fragment_length
 
 #: the quench's lead before the quasi-static fracture point, in fundamental bending periods (Quench)
 LEAD_PERIODS = 0.02
@@ -138,34 +142,26 @@ class Quench:
 # --- sweeps -------------------------------------------------------------------------------
 
 #: the settings a sweep point may carry, by group, with the kind of each (units.DIMENSIONS or
-#: units.PLAIN_KINDS): the material's constants, run_cascade's options, the fracture model's,
-#: and the experiment's own
-MATERIAL_KINDS = {"length": "length", "radius": "length", "density": "density",
-                  "youngs_modulus": "stress", "poisson_ratio": "dimensionless", "twist_damping": "rate",
-                  "critical_stress": "stress", "min_fragment_length": "length"}
-CASCADE_KINDS = {"duration": "time", "cascade_window": "time", "dt": "time", "strength_disorder": "dimensionless",
-                 "weibull_modulus": "dimensionless", "shape_disorder": "length", "freeze_fragments": "bool"}
-MODEL_KINDS = {"fracture_model": "str", "crack_speed": "speed", "incubation_time": "time"}
-EXPERIMENT_KINDS = {"seed": "int", "n_elements": "elements", "criterion": "str", "twist": "angle",
-                    "end_distance": "length", "sigma_c": "stress", "speed": "speed", "lambda0": "length",
-                    "v0": "speed", "lead_periods": "dimensionless", "drive": "str", "imperfection": "length"}
-POINT_KINDS = {"protocol": "str", "material": "str", **MATERIAL_KINDS, **CASCADE_KINDS, **MODEL_KINDS,
-               **EXPERIMENT_KINDS}
+#: units.PLAIN_KINDS), from the settings registry (experiments_registry): the material's constants,
+#: run_cascade's options, the fracture model's, and the experiment's (POINT_KINDS: every registered
+#: protocol's own settings too, kept up to date as protocols register)
+MATERIAL_KINDS = {name: SETTINGS[name].kind for name in GROUPS["material"] if name != "material"}
+CASCADE_KINDS = {name: kind for name, kind in POINT_KINDS.items() if name in GROUPS["cascade"]}
+MODEL_KINDS = {name: SETTINGS[name].kind for name in GROUPS["model"]}
 MATERIAL_KEYS = tuple(MATERIAL_KINDS)
 CASCADE_KEYS = tuple(CASCADE_KINDS)
 MODEL_KEYS = tuple(MODEL_KINDS)
 QUENCH_KEYS = ("lambda0", "v0", "lead_periods")
 IMPACT_KEYS = ("drive", "imperfection")
-PROTOCOLS = ("twist", "quench", "impact")
 #: the cascade options an impact point gives Impact itself
 IMPACT_TIMING = ("seed", "duration", "dt", "cascade_window")
 
 
 @dataclass(frozen=True)
 class PointSpec:
-    """A sweep point's settings, parsed and checked: its protocol ('twist': cascade.replay of an
-    end_distance or cascade.predict with critical_stress; 'quench': Quench; 'impact': Impact),
-    its material and the other keyword arguments."""
+    """A sweep point's settings, parsed and checked: its protocol (a registered protocol's name,
+    experiments_registry: 'twist': cascade.replay of an end_distance or cascade.predict with
+    critical_stress; 'quench': Quench; 'impact': Impact), its material and the other keyword arguments."""
 
     protocol: str
     material: Material
@@ -173,73 +169,43 @@ class PointSpec:
 
     def run(self, ladders: LoadingLadders | None = None) -> CascadeResult:
         """The point's experiment (twist protocol: loading steps taken from and kept in ladders)."""
-        settings = dict(self.settings)
-        if self.protocol == "quench":
-            return Quench(self.material, **settings).run()
-        options = settings.pop("cascade")
-        if self.protocol == "impact":
-            from .impact import Impact
-
-            settings.pop("twist")
-            timing = {k: options.pop(k) for k in IMPACT_TIMING if k in options}
-            return Impact(self.material, **settings, **timing).run(**options)
-        end_distance, critical_stress = settings.pop("end_distance"), settings.pop("critical_stress")
-        if end_distance is not None:
-            return replay(self.material, end_distance, **settings, **options, ladders=ladders)
-        return predict(self.material, critical_stress=critical_stress, **settings, **options,
-                       ladders=ladders)
+        return protocol_class(self.protocol).run(self, ladders)
 
     def plan(self) -> RunPlan:
         """What the point's run will take (resources.RunPlan), from its settings alone, as run() runs it."""
-        settings = dict(self.settings)
-        if self.protocol == "quench":
-            return Quench(self.material, **settings).plan()
-        options = settings.pop("cascade")
-        if self.protocol == "impact":
-            from .impact import Impact
-
-            timing = {k: options[k] for k in IMPACT_TIMING if k in options}
-            return Impact(self.material, **{k: v for k, v in settings.items() if k != "twist"}, **timing).plan()
-        model, lam = settings["fracture_model"], self.material.min_fragment_length
-        res = resolve(self.material, lam, settings["n_elements"], options.get("dt"), model, warn=False)
-        return options_plan(self.material, res, options, model, lam)
+        return protocol_class(self.protocol).plan(self)
 
 
 def point_spec(params: dict) -> PointSpec:
     """Flat settings (SI; the keys of POINT_KINDS, labels 'index' and 'sample' ignored) as a
     checked PointSpec, without statics or dynamics (well under a millisecond): ParameterError
     naming the first bad, missing or unknown setting (TypeError or ValueError for a value of the
-    wrong type). What only the run can tell (e.g. a rod that buckles away) still fails there."""
+    wrong type). The protocol (default 'twist') is looked up in the registry and parses its own
+    settings (Protocol.parse). What only the run can tell (e.g. a rod that buckles away) still fails there."""
     from .fracture import criterion_code
     from .statics import check_twist, check_twist_below_yield
 
     params = {k: v for k, v in params.items() if k not in ("index", "sample")}
-    protocol = params.pop("protocol", "twist")
-    if protocol not in PROTOCOLS:
-        raise ParameterError(f"protocol must be one of {', '.join(map(repr, PROTOCOLS))}, got {protocol!r}")
+    protocol = protocol_class(params.pop("protocol", "twist"))
     if "critical_stress" in params and "sigma_c" in params:
         raise ParameterError("critical_stress and sigma_c are the same setting (the critical stress); give one")
-    own_lam = params.pop("min_fragment_length", None) if protocol in ("quench", "impact") else None
-    material = preset(params.pop("material", "spaghetti"), **{k: params.pop(k) for k in MATERIAL_KEYS if k in params})
+    own_lam = params.pop("min_fragment_length", None) if protocol.own_min_fragment_length else None
+    material = preset(params.pop("material", default("material")),
+                      **{k: params.pop(k) for k in MATERIAL_KEYS if k in params})
     cascade = _cascade_options(params)
     model = fracture_model(params.pop("fracture_model", None),
                            **{k: float(params.pop(k)) for k in MODEL_KEYS[1:] if k in params})
-    n_elements = parse_elements(params.pop("n_elements", "auto"))
-    criterion = params.pop("criterion", "paper")
+    n_elements = parse_elements(params.pop("n_elements", default("n_elements")))
+    criterion = params.pop("criterion", default("criterion"))
     criterion_code(criterion)
-    twist = check_twist(params.pop("twist", 0.0))
-    if protocol == "twist":
-        settings, lam, sigma = _twist_settings(params, material)
-    elif protocol == "quench":
-        settings, lam, sigma = _quench_settings(params, material, own_lam)
-    else:
-        settings, lam, sigma = _impact_settings(params, material, own_lam, twist, cascade)
+    twist = check_twist(params.pop("twist", default("twist")))
+    settings, _, sigma = protocol.parse(params, PointContext(material, twist, cascade, own_lam))
     if sigma is not None:
         check_twist_below_yield(material, twist, sigma, criterion)
     if params:
         raise ParameterError(f"unknown settings {sorted(params)}; valid: {', '.join(POINT_KINDS)}")
-    spec = PointSpec(protocol, material, {**settings, "twist": twist, "n_elements": n_elements,
-                                     "criterion": criterion, "fracture_model": model, "cascade": cascade})
+    spec = PointSpec(protocol.name, material, {**settings, "twist": twist, "n_elements": n_elements,
+                                              "criterion": criterion, "fracture_model": model, "cascade": cascade})
     check_plan(spec.plan())  # what the run would take, before it starts (resources)
     return spec
 
@@ -249,10 +215,11 @@ def _cascade_options(params: dict) -> dict:
     from .cascade import check_seed
 
     options = {k: params.pop(k) for k in CASCADE_KEYS if k in params}
-    require_positive("duration", options.get("duration", 2e-3), "s")
-    require_positive("cascade_window", options.get("cascade_window", CASCADE_WINDOW), "s")
-    require_nonnegative("shape_disorder", options.get("shape_disorder", 0.0))
-    check_strength_options(options.get("strength_disorder", 0.0), options.get("weibull_modulus"))
+    require_positive("duration", options.get("duration", default("duration")), "s")
+    require_positive("cascade_window", options.get("cascade_window", default("cascade_window")), "s")
+    require_nonnegative("shape_disorder", options.get("shape_disorder", default("shape_disorder")))
+    check_strength_options(options.get("strength_disorder", default("strength_disorder")),
+                           options.get("weibull_modulus"))
     if not isinstance(options.get("freeze_fragments", True), (bool, np.bool_)):
         raise ParameterError(f"freeze_fragments must be true or false, got {options['freeze_fragments']!r}")
     seed = params.pop("seed", None)
@@ -261,26 +228,7 @@ def _cascade_options(params: dict) -> dict:
     return options
 
 
-def _twist_settings(params: dict, material: Material) -> tuple[dict, float, float | None]:
-    """(replay's end_distance or predict's critical_stress, lambda [m], sigma_c [Pa] or None) from
-    params (taken out of it): replay an end_distance or predict with sigma_c, not both."""
-    from .statics import check_end_distance
-
-    end_distance, sigma_c = params.pop("end_distance", None), params.pop("sigma_c", None)
-    if end_distance is not None and sigma_c is not None:
-        raise ParameterError("give end_distance (replay) or sigma_c (predict), not both")
-    if end_distance is not None:
-        check_end_distance(end_distance, material.length)
-        sigma = material.critical_stress
-    else:
-        sigma = critical_stress_value(sigma_c, material)
-    if material.min_fragment_length is None:
-        raise ParameterError("min_fragment_length must be given (>= 0 m): the material has none")
-    return ({"end_distance": end_distance, "critical_stress": sigma_c},
-            _breakable(material.min_fragment_length, material), sigma)
-
-
-def _breakable(lam: float, material: Material) -> float:
+def breakable(lam: float, material: Material) -> float:
     """lam [m], or ParameterError beyond L / 2, where no joint leaves two pieces of at least lam (the
     cascade's fracture_candidates) and the rod cannot break."""
     if lam > material.length / 2:
@@ -289,77 +237,11 @@ def _breakable(lam: float, material: Material) -> float:
     return lam
 
 
-def _quench_settings(params: dict, material: Material, lam: float | None) -> tuple[dict, float, float]:
-    """(Quench's speed, critical_stress, QUENCH_KEYS given and min_fragment_length lam [m] if given,
-    lambda [m], sigma_c [Pa]) from params (taken out of it): a speed is required, lambda (lam, else
-    lambda(v)) must be at most L / 2, and lam excludes lambda0 and v0 (which only make lambda(v))."""
-    from dataclasses import fields
-
-    if params.get("speed") is None:
-        raise ParameterError("protocol 'quench' needs a speed (e.g. speed = '3 mm/s' in [grid] or [fixed])")
-    speed = require_positive("speed", params.pop("speed"), "m/s")
-    given = {k: float(params.pop(k)) for k in QUENCH_KEYS if k in params}
-    value = {**{f.name: f.default for f in fields(Quench) if f.name in QUENCH_KEYS}, **given}
-    require_nonnegative("lead_periods", value["lead_periods"])
-    if lam is not None:
-        if {"lambda0", "v0"} & set(given):
-            raise ParameterError("give min_fragment_length (a fixed lambda) or lambda0 and v0 (lambda(v)), not both")
-        given["min_fragment_length"] = _breakable(require_positive("min_fragment_length", lam, "m"), material)
-    else:
-        lam = float(quench_fragment_length(speed, value["lambda0"], value["v0"]))
-        if lam > material.length / 2:
-            raise ParameterError(f"speed {speed:g} m/s gives a minimum fragment length lambda(v) = {lam:g} m, "
-                                 f"more than half the rod length (L / 2 = {material.length / 2:g} m), so the rod "
-                                 "cannot break: use a higher speed")
-    sigma_c = params.pop("sigma_c", None)
-    sigma = critical_stress_value(sigma_c, material)
-    return {"speed": speed, "critical_stress": sigma_c, **given}, lam, sigma
-
-
-def _impact_settings(params: dict, material: Material, lam: float | None, twist: float,
-                     cascade: dict) -> tuple[dict, float, float]:
-    """(Impact's speed, drive, imperfection, critical_stress and lambda, lambda [m], sigma_c [Pa])
-    from params (taken out of it): a speed is required; no twist, shape disorder or frozen fragments."""
-    from .impact import DEFAULT_IMPERFECTION, DEFAULT_MIN_FRAGMENT_LENGTH, IMPACT_DRIVES, impact_speed
-
-    if params.get("speed") is None:
-        raise ParameterError("protocol 'impact' needs a speed (e.g. speed = '30 m/s' in [grid] or [fixed])")
-    speed = impact_speed(material, params.pop("speed"))  # Impact's own range of speeds
-    drive = params.pop("drive", "struck")
-    if drive not in IMPACT_DRIVES:
-        raise ParameterError(f"drive must be one of {', '.join(map(repr, IMPACT_DRIVES))}, got {drive!r}")
-    if twist != 0.0 or cascade.get("shape_disorder", 0.0) or "freeze_fragments" in cascade:
-        raise ParameterError("protocol 'impact' takes no twist, shape_disorder or freeze_fragments")
-    imperfection = require_nonnegative("imperfection", params.pop("imperfection", DEFAULT_IMPERFECTION), "m")
-    lam = DEFAULT_MIN_FRAGMENT_LENGTH if lam is None else require_positive("min_fragment_length", lam, "m")
-    _breakable(lam, material)
-    sigma_c = params.pop("sigma_c", None)
-    sigma = critical_stress_value(sigma_c, material)
-    return ({"speed": speed, "drive": drive, "imperfection": imperfection, "critical_stress": sigma_c,
-             "min_fragment_length": lam}, lam, sigma)
-
-
-#: the loading ladders of the twist points this process ran: a sweep's worker loads many end
-#: distances of one twist, and each ladder step is solved once (results do not depend on it)
-POINT_LADDERS = LoadingLadders()
-
-
-def run_point(params: dict) -> dict:
-    """One experiment from flat settings (SI, see point_spec): protocol 'twist' (twist,
-    end_distance or sigma_c), 'quench' (speed, twist, ...) or 'impact' (speed, drive, ...),
-    material preset name plus any of MATERIAL_KEYS, cascade options, seed. Returns flat results
-    (JSON-able; an impact's with impact.impact_summary's keys too)."""
-    spec = point_spec(params)
-    result = spec.run(POINT_LADDERS)
+def cascade_point_summary(result: CascadeResult) -> dict:
+    """The flat results of a cascade (run_point's, JSON-able): fragments, the fracture's stress and
+    curvature, the end distance and speed, crack times, the resolution and fracture model."""
     lengths = result.fragment_lengths
-    extra = {}
-    if spec.protocol == "impact":
-        from .impact import impact_summary
-
-        extra = {k: v for k, v in impact_summary(result).items()
-                 if k in ("impact_stress_pa", "buckling_wavelength_m", "measured_buckling_wavelength_m",
-                          "mean_fragment_length_m", "median_fragment_length_m")}
-    return {**extra, "n_fragments": result.n_fragments,
+    return {"n_fragments": result.n_fragments,
             "smallest_fragment_m": float(lengths.min()),
             "fragment_lengths_m": [float(x) for x in lengths],
             "kappa_c_per_m": result.kappa_c, "sigma_c_pa": result.sigma_c, "C": result.C,
@@ -375,6 +257,130 @@ def run_point(params: dict) -> dict:
             "fracture_model": result.settings.get("fracture_model")}
 
 
+class TwistProtocol(Protocol):
+    """The paper's protocol: twist by Tw, bend until the first fracture (cascade.replay of a measured
+    end_distance, or cascade.predict with sigma_c, default the material's critical stress), then the
+    cascade. lambda is the material's min_fragment_length."""
+
+    name = "twist"
+    #: its own setting, declared with the generic ones (the commands read it at start-up)
+    settings: ClassVar[dict[str, Setting]] = {"end_distance": SETTINGS["end_distance"]}
+
+    @classmethod
+    def parse(cls, params: dict, context: PointContext) -> tuple[dict, float, float | None]:
+        """(replay's end_distance or predict's critical_stress, lambda [m], sigma_c [Pa] or None) from
+        params (taken out of it): replay an end_distance or predict with sigma_c, not both."""
+        from .statics import check_end_distance
+
+        material = context.material
+        end_distance, sigma_c = params.pop("end_distance", None), params.pop("sigma_c", None)
+        if end_distance is not None and sigma_c is not None:
+            raise ParameterError("give end_distance (replay) or sigma_c (predict), not both")
+        if end_distance is not None:
+            check_end_distance(end_distance, material.length)
+            sigma = material.critical_stress
+        else:
+            sigma = critical_stress_value(sigma_c, material)
+        if material.min_fragment_length is None:
+            raise ParameterError("min_fragment_length must be given (>= 0 m): the material has none")
+        return ({"end_distance": end_distance, "critical_stress": sigma_c},
+                breakable(material.min_fragment_length, material), sigma)
+
+    @classmethod
+    def run(cls, spec: PointSpec, ladders: LoadingLadders | None = None) -> CascadeResult:
+        """cascade.replay of the end distance, else cascade.predict (loading steps kept in ladders)."""
+        settings = dict(spec.settings)
+        options = settings.pop("cascade")
+        end_distance, critical_stress = settings.pop("end_distance"), settings.pop("critical_stress")
+        if end_distance is not None:
+            return replay(spec.material, end_distance, **settings, **options, ladders=ladders)
+        return predict(spec.material, critical_stress=critical_stress, **settings, **options, ladders=ladders)
+
+    @classmethod
+    def plan(cls, spec: PointSpec) -> RunPlan:
+        """The cascade's plan at the point's resolution (resources.options_plan)."""
+        settings, options = spec.settings, spec.settings["cascade"]
+        model, lam = settings["fracture_model"], spec.material.min_fragment_length
+        res = resolve(spec.material, lam, settings["n_elements"], options.get("dt"), model, warn=False)
+        return options_plan(spec.material, res, options, model, lam)
+
+
+class QuenchProtocol(Protocol):
+    """The quench (Quench): the ends moved together at a speed, lambda = lambda(v) unless the point
+    gives min_fragment_length."""
+
+    name = "quench"
+    own_min_fragment_length = True
+    required = ("speed",)
+    settings: ClassVar[dict[str, Setting]] = {
+        "speed": Setting("speed", None, "relative speed of the ends, e.g. 3mm/s"),
+        "lambda0": Setting("length", REFERENCE_FRAGMENT_LENGTH, "the minimum fragment length lambda(v0) of "
+                           "lambda(v) = lambda0 (v / v0)^(-1/4), e.g. 3cm"),
+        "v0": Setting("speed", REFERENCE_SPEED, "the reference speed v0 of lambda(v), e.g. 3mm/s"),
+        "lead_periods": Setting("dimensionless", LEAD_PERIODS, "the dynamics' lead before the quasi-static "
+                                "fracture point, in fundamental bending periods"),
+    }
+
+    @classmethod
+    def parse(cls, params: dict, context: PointContext) -> tuple[dict, float, float]:
+        """(Quench's speed, critical_stress, QUENCH_KEYS given and min_fragment_length if given, lambda
+        [m], sigma_c [Pa]) from params (taken out of it): a speed is required, lambda (the point's, else
+        lambda(v)) must be at most L / 2, and min_fragment_length excludes lambda0 and v0 (which only
+        make lambda(v))."""
+        material, lam = context.material, context.min_fragment_length
+        if params.get("speed") is None:
+            raise ParameterError("protocol 'quench' needs a speed (e.g. speed = '3 mm/s' in [grid] or [fixed])")
+        speed = require_positive("speed", params.pop("speed"), "m/s")
+        given = {k: float(params.pop(k)) for k in QUENCH_KEYS if k in params}
+        value = {**{k: cls.settings[k].default for k in QUENCH_KEYS}, **given}
+        require_nonnegative("lead_periods", value["lead_periods"])
+        if lam is not None:
+            if {"lambda0", "v0"} & set(given):
+                raise ParameterError("give min_fragment_length (a fixed lambda) or lambda0 and v0 (lambda(v)), "
+                                     "not both")
+            given["min_fragment_length"] = breakable(require_positive("min_fragment_length", lam, "m"), material)
+        else:
+            lam = float(quench_fragment_length(speed, value["lambda0"], value["v0"]))
+            if lam > material.length / 2:
+                raise ParameterError(f"speed {speed:g} m/s gives a minimum fragment length lambda(v) = {lam:g} m, "
+                                     f"more than half the rod length (L / 2 = {material.length / 2:g} m), so the "
+                                     "rod cannot break: use a higher speed")
+        sigma_c = params.pop("sigma_c", None)
+        sigma = critical_stress_value(sigma_c, material)
+        return {"speed": speed, "critical_stress": sigma_c, **given}, lam, sigma
+
+    @classmethod
+    def run(cls, spec: PointSpec, ladders: LoadingLadders | None = None) -> CascadeResult:
+        """Quench.run of the point's settings (ladders unused: the quench loads its own path)."""
+        return Quench(spec.material, **spec.settings).run()
+
+    @classmethod
+    def plan(cls, spec: PointSpec) -> RunPlan:
+        """Quench.plan of the point's settings."""
+        return Quench(spec.material, **spec.settings).plan()
+
+
+#: the built-in protocols, registered in this order (the order their names are listed in messages);
+#: the impact's and the release's classes live with their experiments
+for _protocol in (TwistProtocol, QuenchProtocol, ImpactProtocol, ReleaseProtocol):
+    register_protocol(_protocol)
+
+
+#: the loading ladders of the twist points this process ran: a sweep's worker loads many end
+#: distances of one twist, and each ladder step is solved once (results do not depend on it)
+POINT_LADDERS = LoadingLadders()
+
+
+def run_point(params: dict) -> dict:
+    """One experiment from flat settings (SI, see point_spec): protocol 'twist' (twist,
+    end_distance or sigma_c), 'quench' (speed, twist, ...), 'impact' (speed, drive, ...) or any
+    registered protocol, material preset name plus any of MATERIAL_KEYS, cascade options, seed.
+    Returns the protocol's flat results (Protocol.summary, JSON-able; an impact's with
+    impact.impact_summary's keys too)."""
+    spec = point_spec(params)
+    return protocol_class(spec.protocol).summary(spec.run(POINT_LADDERS))
+
+
 def validate_point(params: dict) -> None:
     """Check one point's settings as run_point reads them (point_spec), without running it:
     ParameterError naming the first bad or missing setting."""
@@ -386,5 +392,12 @@ def validate_point(params: dict) -> None:
         raise ParameterError(f"bad setting: {exc}") from None
 
 
-__all__ = ["Quench", "Release", "ReleaseResult", "run_point", "validate_point",
-           "point_spec", "PointSpec", "POINT_KINDS", "PROTOCOLS"]
+def __getattr__(name: str):
+    """PROTOCOLS: the names of the protocols a sweep point may run, as registered now."""
+    if name == "PROTOCOLS":
+        return protocol_names()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+__all__ = ["Quench", "Release", "ReleaseResult", "run_point", "validate_point", "point_spec", "PointSpec",
+           "POINT_KINDS", "TwistProtocol", "QuenchProtocol", "register_protocol"]

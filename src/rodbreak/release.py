@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from typing import ClassVar
 
 import numpy as np
 
@@ -24,13 +25,13 @@ from .boundary import Clamped
 from .cascade import release_cut
 from .cascade.run import CASCADE_WINDOW
 from .dynamics import DynamicsResult
+from .experiments_registry import PointContext, Protocol, Setting
 from .fracture import criterion_code, fracture_candidates, fracture_model, stress_profile
 from .material import Material, ParameterError, require_positive
 from .resolution import resolve
 from .resources import RunPlan, cascade_plan, check_plan
 from .rod import Rod
-from .theory import (RELEASE_PEAK_ETA, RELEASE_PEAK_RATIO, release_curvature_ratio,
-                     release_peak_time)
+from .theory import RELEASE_PEAK_ETA, RELEASE_PEAK_RATIO, release_curvature_ratio, release_peak_time
 
 #: the similarity window: the curvature peak at least this many edges from the freed point ...
 WINDOW_MIN_EDGES = 8
@@ -276,6 +277,61 @@ class Release:
             eq = loaded_equilibrium(self.material, self.end_distance, self.twist, n_elements=n_elements)
             rod, held = eq.rod, eq.boundary
         return rod, held, stress_profile(rod.curvature(), twist_density(rod, held), self.material, self.criterion)
+
+
+class ReleaseProtocol(Protocol):
+    """The sudden release as a registered protocol (Release): the elastica at end_distance (twisted by
+    twist) or an arc of curvature, cut at position (or its end freed, mode 'end'); sigma_c and
+    min_fragment_length decide a second fracture. Not a sweep point's protocol (sweepable False): its
+    results are a ReleaseResult's summary, not a cascade's."""
+
+    name = "release"
+    own_min_fragment_length = True
+    sweepable = False
+    settings: ClassVar[dict[str, Setting]] = {
+        "curvature": Setting("curvature", None, "release a circular arc of this uniform curvature kappa0, held "
+                             "by clamps, e.g. '10 1/m'", "none: the elastica of --end-distance"),
+        "position": Setting("length", None, "arc length of the cut (--mode cut), e.g. 12cm", "L / 2"),
+        "mode": Setting("str", "cut", "cut: a crack at --position; end: the far end let go (the joint next to "
+                        "its holder cut)", metavar="MODE"),
+    }
+
+    @classmethod
+    def parse(cls, params: dict, context: PointContext) -> tuple[dict, float, None]:
+        """(Release's keyword settings, lambda [m], None: the release checks its own stress) from params
+        (taken out of it) and the cascade options it takes (duration, dt, cascade_window)."""
+        settings = {k: params.pop(k) for k in ("end_distance", "curvature", "position", "mode", "sigma_c")
+                    if k in params}
+        settings.update({k: context.cascade[k] for k in ("duration", "dt", "cascade_window") if k in context.cascade})
+        release = Release(context.material, min_fragment_length=context.min_fragment_length, **settings)
+        return {**settings, "min_fragment_length": context.min_fragment_length}, release._min_fragment_length(), None
+
+    @staticmethod
+    def _release(spec) -> Release:
+        """The point's Release."""
+        return Release(spec.material, **{k: v for k, v in spec.settings.items() if k != "cascade"})
+
+    @classmethod
+    def run(cls, spec, ladders=None) -> ReleaseResult:
+        """Release.run of the point (ladders unused)."""
+        return cls._release(spec).run()
+
+    @classmethod
+    def plan(cls, spec) -> RunPlan:
+        """Release.plan of the point."""
+        return cls._release(spec).plan()
+
+    @classmethod
+    def summary(cls, result: ReleaseResult) -> dict:
+        """The release's JSON summary (ReleaseResult.summary)."""
+        return result.summary()
+
+    @classmethod
+    def figure(cls, result: ReleaseResult):
+        """The release's figure (plots.release.plot_release)."""
+        from .plots.release import plot_release
+
+        return plot_release(result)
 
 
 def arc(material: Material, curvature: float, n_elements: int) -> Rod:

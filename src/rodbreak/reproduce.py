@@ -231,8 +231,10 @@ def critical_ellipse_experiment(folder, twists, *, samples: int = 3, sigma_c: fl
                       progress=progress)
     ok = _ok(table)
     sectors = analysis.sector_averages(ok["twist_rad"], ok["kappa_c_per_m"], mat)
+    from .fracture import CRITERIA
+
     fits = {name: analysis.fit_critical_stress(ok["twist_rad"], ok["kappa_c_per_m"], mat, criterion=name)
-            for name in ("paper", "von_mises", "principal")}
+            for name in CRITERIA}
     files = [str(io.write_table(with_units(sectors, SECTOR_UNITS), folder / "sectors.csv"))]
     fig = _plot_ellipse(ok, sectors, mat, fits)
     files += [str(p) for p in save_figure(fig, folder / "critical_ellipse")]

@@ -20,6 +20,8 @@ from .settings import CASCADE_SETTINGS, JSON_HELP, help_text, integer_parser
 from .studies import MODEL_HELP, NO_SCHEDULER, SCHEDULER_HELP, WORKERS_HELP
 
 Opt = typer.Option
+#: --cascade-window of both commands (the settings registry's)
+WINDOW = CASCADE_SETTINGS["cascade-window"]
 
 #: --figure of both commands
 FIGURE_HELP = "write the figure to FILE (.png, .pdf or .svg)"
@@ -64,7 +66,7 @@ def release(
         "it); paper: at once")),
     duration: Optional[str] = Opt(None, metavar="TIME", help=help_text(
         "time simulated after the release, e.g. 1ms", "the similarity window and a quarter more, at least 1 ms")),
-    cascade_window: Optional[str] = Opt(None, metavar="TIME", help=help_text(CASCADE_SETTINGS["cascade-window"].help, "2 ms")),
+    cascade_window: Optional[str] = Opt(None, metavar="TIME", help=help_text(WINDOW.help, WINDOW.shown)),
     material: str = Opt("spaghetti", metavar="NAME", help=help_text("material preset")),
     figure: Optional[Path] = Opt(None, metavar="FILE", help=help_text(FIGURE_HELP)),
     as_json: bool = Opt(False, "--json", metavar="", help=help_text(JSON_HELP)),
@@ -177,7 +179,7 @@ def impact(
     fracture_model: str = Opt("dynamic", metavar="MODEL", help=help_text(MODEL_HELP)),
     duration: Optional[str] = Opt(None, metavar="TIME", help=help_text(
         "time simulated, e.g. 1ms", "2 L / c plus 12 e-foldings of the fastest buckling mode")),
-    cascade_window: Optional[str] = Opt(None, metavar="TIME", help=help_text(CASCADE_SETTINGS["cascade-window"].help, "2 ms")),
+    cascade_window: Optional[str] = Opt(None, metavar="TIME", help=help_text(WINDOW.help, WINDOW.shown)),
     material: str = Opt("spaghetti", metavar="NAME", help=help_text("material preset")),
     workers: Optional[int] = Opt(None, parser=integer_parser("--workers"), metavar="N",
                                  help=help_text(WORKERS_HELP, "all cores, as many as fit in memory")),

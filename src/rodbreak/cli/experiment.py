@@ -17,42 +17,24 @@ from ..units import UserError
 from .option_names import named_options
 from .output import as_list, emit
 from .progress import cascade_options, feedback_for, note_compiling
-from .settings import (CONFIG_HELP, JSON_HELP, RUN_SETTINGS, SHAPE_SETTINGS, help_text, load_config,
-                       material_from, model_from, option, resolve)
+from .settings import (CONFIG_HELP, JSON_HELP, RUN_SETTINGS, SHAPE_SETTINGS, help_text, load_config, material_from,
+                       model_from, option, resolve, setting_options)
 from .stopping import saved_on_interrupt
 
 Opt = typer.Option
 
 
+#: the options of `rodbreak run`, in --help's order (each a setting of RUN_SETTINGS: kind, default, help)
+RUN_OPTIONS = ("twist", "end-distance", "critical-stress", "min-fragment-length", "elements", "fracture-model",
+               "crack-speed", "incubation-time", "material", "length", "radius", "density", "youngs-modulus",
+               "poisson-ratio", "twist-damping", "criterion", "seed", "strength-disorder", "weibull-modulus",
+               "shape-disorder", "duration", "cascade-window", "dt", "sample-interval", "free-fragments")
+
+
+@setting_options(RUN_SETTINGS, RUN_OPTIONS, flags={"free-fragments": ("--free-fragments/--frozen-fragments",)})
 def run(
     ctx: typer.Context,
     config: Optional[Path] = Opt(None, metavar="FILE", help=help_text(CONFIG_HELP)),
-    twist: Optional[str] = option(RUN_SETTINGS, "twist"),
-    end_distance: Optional[str] = option(RUN_SETTINGS, "end-distance"),
-    critical_stress: Optional[str] = option(RUN_SETTINGS, "critical-stress"),
-    min_fragment_length: Optional[str] = option(RUN_SETTINGS, "min-fragment-length"),
-    elements: Optional[str] = option(RUN_SETTINGS, "elements"),
-    fracture_model: Optional[str] = option(RUN_SETTINGS, "fracture-model"),
-    crack_speed: Optional[str] = option(RUN_SETTINGS, "crack-speed"),
-    incubation_time: Optional[str] = option(RUN_SETTINGS, "incubation-time"),
-    material: Optional[str] = option(RUN_SETTINGS, "material"),
-    length: Optional[str] = option(RUN_SETTINGS, "length"),
-    radius: Optional[str] = option(RUN_SETTINGS, "radius"),
-    density: Optional[str] = option(RUN_SETTINGS, "density"),
-    youngs_modulus: Optional[str] = option(RUN_SETTINGS, "youngs-modulus"),
-    poisson_ratio: Optional[str] = option(RUN_SETTINGS, "poisson-ratio"),
-    twist_damping: Optional[str] = option(RUN_SETTINGS, "twist-damping"),
-    criterion: Optional[str] = option(RUN_SETTINGS, "criterion"),
-    seed: Optional[int] = option(RUN_SETTINGS, "seed"),
-    strength_disorder: Optional[str] = option(RUN_SETTINGS, "strength-disorder"),
-    weibull_modulus: Optional[str] = option(RUN_SETTINGS, "weibull-modulus"),
-    shape_disorder: Optional[str] = option(RUN_SETTINGS, "shape-disorder"),
-    duration: Optional[str] = option(RUN_SETTINGS, "duration"),
-    cascade_window: Optional[str] = option(RUN_SETTINGS, "cascade-window"),
-    dt: Optional[str] = option(RUN_SETTINGS, "dt"),
-    sample_interval: Optional[str] = option(RUN_SETTINGS, "sample-interval"),
-    free_fragments: Optional[bool] = option(RUN_SETTINGS, "free-fragments",
-                                            "--free-fragments/--frozen-fragments"),
     output: Optional[str] = Opt(None, "--output", metavar="DIR", help=help_text(
         "folder for summary.json, trajectory.h5 and a VTK time series (cascade.vtkhdf), written only when "
         "the run is complete: a new or empty folder, or one of an earlier run (its files are replaced); "
@@ -66,18 +48,11 @@ def run(
         "write the cascade's history (energies, peak stress, space-time stress map) to FILE, .png, .pdf "
         "or .svg by its suffix, and its snapshots beside it (FILE's name + _snapshots)")),
     as_json: bool = Opt(False, "--json", metavar="", help=help_text(JSON_HELP)),
+    **given: object,
 ) -> None:
     """One experiment: twist, bend until the first fracture (replay --end-distance or predict
     --critical-stress), then the cascade."""
-    settings = resolve(RUN_SETTINGS, dict(
-        twist=twist, end_distance=end_distance, critical_stress=critical_stress,
-        min_fragment_length=min_fragment_length, elements=elements, fracture_model=fracture_model,
-        crack_speed=crack_speed, incubation_time=incubation_time, material=material, length=length,
-        radius=radius, density=density, youngs_modulus=youngs_modulus, poisson_ratio=poisson_ratio,
-        twist_damping=twist_damping, criterion=criterion, seed=seed, strength_disorder=strength_disorder,
-        weibull_modulus=weibull_modulus, shape_disorder=shape_disorder, duration=duration, dt=dt,
-        sample_interval=sample_interval, cascade_window=cascade_window,
-        free_fragments=free_fragments), load_config(config))
+    settings = resolve(RUN_SETTINGS, given, load_config(config))
     if settings["end-distance"] is not None and settings["critical-stress"] is not None:
         raise UserError("give --end-distance (replay a measured trial) or --critical-stress (predict), not both")
     if movie and output is None:

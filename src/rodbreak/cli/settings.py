@@ -1,13 +1,15 @@
-"""The settings of the commands: each one's kind of quantity, default and help; TOML config files;
-and their values in SI, command-line values over config values over defaults."""
+"""The settings of the commands: each one's kind of quantity, default and help, taken from the one
+settings registry (experiments_registry.SETTINGS) under its option's name; TOML config files; and
+their values in SI, command-line values over config values over defaults."""
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from pathlib import Path
 from typing import Optional
 
+from ..experiments_registry import SETTINGS, Setting
 from ..material import Material, preset
 from ..units import UserError, parse_integer, parse_setting
 
@@ -15,21 +17,6 @@ try:  # Python >= 3.11
     import tomllib
 except ModuleNotFoundError:  # pragma: no cover
     import tomli as tomllib
-
-
-@dataclass(frozen=True)
-class Setting:
-    """One setting of a command: its kind of quantity (units.DIMENSIONS, 'int', 'str', 'bool'),
-    default, help (meaning, unit, an example), its default as --help shows it (shown; else the
-    default itself), its placeholder there (metavar; else the kind's, METAVARS), and whether it is a
-    list (listed: the flag takes a comma list, a config file a TOML array as well)."""
-
-    kind: str
-    default: object = None
-    help: str = ""
-    shown: str = ""
-    metavar: str = ""
-    listed: bool = False
 
 
 #: the placeholder of each kind of setting in --help
@@ -46,58 +33,30 @@ def _preset(field: str, unit: str, scale: float) -> str:
     return f"from --material, {value}{' ' + unit if unit else ''} for spaghetti"
 
 
-MATERIAL_SETTINGS = {
-    "material": Setting("str", "spaghetti", "material preset (the constants below override its values)",
-                        metavar="NAME"),
-    "length": Setting("length", None, "rod length L, e.g. 24cm", _preset("length", "cm", 1e-2)),
-    "radius": Setting("length", None, "rod radius r, e.g. 0.7mm", _preset("radius", "mm", 1e-3)),
-    "density": Setting("density", None, "density rho, e.g. 1.5g/cm^3", _preset("density", "g/cm^3", 1e3)),
-    "youngs-modulus": Setting("stress", None, "Young's modulus E, e.g. 3.8GPa",
-                              _preset("youngs_modulus", "GPa", 1e9), "MODULUS"),
-    "poisson-ratio": Setting("dimensionless", None, "Poisson's ratio nu in (-1, 0.5], e.g. 0.3",
-                             _preset("poisson_ratio", "", 1.0)),
-    "twist-damping": Setting("rate", None, "twist damping b of Eq. 1b, e.g. '1.68e4 1/s'",
-                             _preset("twist_damping", "1/s", 1.0)),
-    "critical-stress": Setting("stress", None, "critical stress sigma_c, e.g. 19MPa",
-                               _preset("critical_stress", "MPa", 1e6)),
-    "min-fragment-length": Setting("length", None, "minimum fragment length lambda: no crack leaves a "
-                                   "shorter piece, e.g. 3cm", _preset("min_fragment_length", "cm", 1e-2)),
-}
+def option_name(name: str) -> str:
+    """The command-line option (without the dashes) of a registered setting: Setting.option, else the
+    name with dashes (n_elements is --elements, youngs_modulus --youngs-modulus)."""
+    return SETTINGS[name].option or name.replace("_", "-")
 
 
-CASCADE_SETTINGS = {
-    "elements": Setting("elements", "auto", "number of rod elements N, or auto: the smallest mesh the "
-                        "cascade is converged on (the paper model: 50)", metavar="N"),
-    "fracture-model": Setting("str", "dynamic", "dynamic (a crack starts after an incubation time and "
-                              "cuts the section at a finite speed; converges with the mesh) or paper "
-                              "(instantaneous, at the paper's 50 elements)", metavar="MODEL"),
-    "crack-speed": Setting("speed", None, "dynamic model: speed at which a crack cuts the section, "
-                           "e.g. 450m/s", "half the Rayleigh wave speed"),
-    "incubation-time": Setting("time", None, "dynamic model: incubation time, over which the stress is "
-                               "averaged before a crack starts, e.g. 10us", "10 us"),
-    "criterion": Setting("str", "paper", "stress criterion: paper (Eq. 2), von_mises (Eq. 4) or "
-                         "principal (Eq. 5)", metavar="CRITERION"),
-    "seed": Setting("int", None, "random seed of the strength and shape disorder, an integer >= 0",
-                    "a fresh random draw", "SEED"),
-    "strength-disorder": Setting("dimensionless", 0.0, "relative spread of sigma_c along the rod, "
-                                 "0 to 0.3, e.g. 2percent or 0.02", "0"),
-    "weibull-modulus": Setting("dimensionless", None, "Weibull modulus m of the joint strengths, instead "
-                               "of --strength-disorder: the weakest joint of the rod has scale sigma_c, a "
-                               "segment of length l scale sigma_c (l / L)^(-1/m), 1 to 200, e.g. 6", "none: no Weibull "
-                               "strength", "MODULUS"),
-    "shape-disorder": Setting("length", 0.0, "RMS amplitude of a smooth shape imperfection, relaxed to "
-                              "equilibrium before the fracture test, e.g. 0.1mm", "0 m"),
-    "duration": Setting("time", 2e-3, "time limit of the cascade, e.g. 1ms; beyond --cascade-window the run "
-                        "goes on and reports the cracks after the window apart (late_fractures)", "2 ms"),
-    "cascade-window": Setting("time", 2e-3, "the cascade: what breaks within this time after the first "
-                              "crack (its fragments and events; later cracks are late_fractures), e.g. 1ms",
-                              "2 ms"),
-    "dt": Setting("time", None, "time step, e.g. 50ns", "auto: 0.8 of the stability limit, at most 1 us"),
-    "sample-interval": Setting("time", 1e-5, "time between two samples of the history, e.g. 50us",
-                               "10 us"),
-    "free-fragments": Setting("bool", False, "let broken-off fragments move (--free-fragments) or "
-                              "freeze them where they broke off (--frozen-fragments)", "frozen-fragments"),
-}
+def options_of(*names: str, **shown: str) -> dict[str, Setting]:
+    """The registered settings of names by their options (option_name), each with its --help default
+    replaced where shown names it (by setting name)."""
+    return {option_name(name): replace(SETTINGS[name], shown=shown[name]) if name in shown else SETTINGS[name]
+            for name in names}
+
+
+#: the material's constants: their --help defaults are spaghetti's (_preset: value, unit, the unit's size)
+PRESET_SHOWN = {"length": ("cm", 1e-2), "radius": ("mm", 1e-3), "density": ("g/cm^3", 1e3),
+                "youngs_modulus": ("GPa", 1e9), "poisson_ratio": ("", 1.0), "twist_damping": ("1/s", 1.0),
+                "critical_stress": ("MPa", 1e6), "min_fragment_length": ("cm", 1e-2)}
+MATERIAL_SETTINGS = options_of("material", *PRESET_SHOWN,
+                               **{name: _preset(name, *unit) for name, unit in PRESET_SHOWN.items()})
+
+
+CASCADE_SETTINGS = options_of("n_elements", "fracture_model", "crack_speed", "incubation_time", "criterion", "seed",
+                              "strength_disorder", "weibull_modulus", "shape_disorder", "duration",
+                              "cascade_window", "dt", "sample_interval", "free_fragments")
 
 
 #: --critical-stress of the commands that predict the fracture point with it
@@ -107,11 +66,7 @@ PREDICT_HELP = ("predict: bend until the peak stress reaches the critical stress
 
 
 RUN_SETTINGS = {
-    "twist": Setting("angle", 0.0, "total twist Tw imposed by the rotary stages, e.g. 270deg or 0.75turn",
-                     "0 deg"),
-    "end-distance": Setting("length", None, "replay: the end-to-end distance D at which the rod broke, "
-                            "e.g. 18cm", "none: predict with --critical-stress"),
-    **MATERIAL_SETTINGS, **CASCADE_SETTINGS,
+    **options_of("twist", "end_distance"), **MATERIAL_SETTINGS, **CASCADE_SETTINGS,
     "critical-stress": replace(MATERIAL_SETTINGS["critical-stress"], help=PREDICT_HELP),
 }
 
@@ -137,8 +92,8 @@ CONVERGE_SETTINGS = {
     "incubation-time": CASCADE_SETTINGS["incubation-time"],
     "criterion": CASCADE_SETTINGS["criterion"],
     "duration": replace(CASCADE_SETTINGS["duration"], help=(
-        "time limit of each level's cascade, e.g. 1ms; the levels compare the cracks within the 2 ms "
-        "cascade window after the first")),
+        "time limit of each level's cascade, e.g. 1ms; the levels compare the cracks within the "
+        f"{CASCADE_SETTINGS['cascade-window'].shown} cascade window after the first")),
     **MATERIAL_SETTINGS,
     "critical-stress": replace(MATERIAL_SETTINGS["critical-stress"], help=PREDICT_HELP),
 }
@@ -175,6 +130,31 @@ def option(spec: dict[str, Setting], name: str, *flags: str):
     parser = integer_parser(f"--{name}") if setting.kind == "int" else None
     return typer.Option(None, *flags, help=help_text(setting.help, default_text(setting)),
                         metavar=setting.metavar or METAVARS[setting.kind], show_default=False, parser=parser)
+
+
+def setting_options(spec: dict[str, Setting], names: tuple[str, ...], after: str = "config",
+                    flags: dict[str, tuple[str, ...]] | None = None) -> Callable[[Callable], Callable]:
+    """A decorator giving a command one typer option per setting of names (spec's, in that order,
+    after its parameter `after`; flags: an option's own flags, e.g. '--free-fragments/--frozen-fragments'),
+    each made by option(): the command itself takes them as **given (by Python name: end_distance),
+    ready for resolve(spec, given, config). The options are named once, in the settings table."""
+    import inspect
+
+    flags = flags or {}
+    kinds = {"int": Optional[int], "bool": Optional[bool]}
+
+    def decorate(command: Callable) -> Callable:
+        own = [p for p in inspect.signature(command).parameters.values() if p.kind is not p.VAR_KEYWORD]
+        generated = [inspect.Parameter(name.replace("-", "_"), inspect.Parameter.KEYWORD_ONLY,
+                                       default=option(spec, name, *flags.get(name, ())),
+                                       annotation=kinds.get(spec[name].kind, Optional[str])) for name in names]
+        at = [p.name for p in own].index(after) + 1
+        params = [p.replace(kind=inspect.Parameter.KEYWORD_ONLY) if p.kind is p.POSITIONAL_OR_KEYWORD and i >= at
+                  else p for i, p in enumerate(own)]
+        command.__signature__ = inspect.Signature(params[:at] + generated + params[at:])
+        return command
+
+    return decorate
 
 
 def integer_parser(flag: str) -> Callable[[str], int]:

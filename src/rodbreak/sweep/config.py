@@ -13,15 +13,28 @@ from __future__ import annotations
 import json
 import math
 
+from ..experiments_registry import point_kinds, protocol_names
 from ..material import ParameterError
-from ..protocols import MATERIAL_KEYS, POINT_KINDS, PROTOCOLS, point_spec, validate_point
+from ..protocols import MATERIAL_KEYS, point_spec, validate_point
 from ..units import DIMENSIONS, PLAIN_KINDS, UserError, parse_quantity, parse_range, parse_setting, shown
 from .points import check_distribution, check_point_count, ensemble_points, grid_points
 
 SWEEP_SECTIONS = ("protocol", "samples", "seed", "grid", "fixed", "distributions")
-#: kind of each setting a [grid], [fixed] or [distributions] entry may set (protocols.POINT_KINDS
-#: less the top-level protocol and seed)
-SETTING_KINDS = {name: kind for name, kind in POINT_KINDS.items() if name not in ("protocol", "seed")}
+
+
+def setting_kinds() -> dict[str, str]:
+    """The kind of each setting a [grid], [fixed] or [distributions] entry may set: the sweep points'
+    settings of the registry (experiments_registry.point_kinds: every registered protocol's) less the
+    top-level protocol and seed."""
+    return {name: kind for name, kind in point_kinds().items() if name not in ("protocol", "seed")}
+
+
+def __getattr__(name: str):
+    """SETTING_KINDS: setting_kinds() as registered now."""
+    if name == "SETTING_KINDS":
+        return setting_kinds()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 #: the parameters of each distribution of [distributions], in order
 DISTRIBUTION_PARAMETERS = {"normal": ("mean", "sd"), "lognormal": ("median", "sigma"), "uniform": ("low", "high"),
                            "weibull": ("scale", "modulus"), "fixed": ("value",)}
@@ -31,7 +44,7 @@ PLAIN_PARAMETERS = ("sigma", "modulus")
 #: a normal's mean +- 5 sd (scipy.stats.norm.sf(5))
 TAIL = 2.866515718791933e-07
 #: the settings of a point that a distribution's range is checked with (check_ranges): the protocol,
-#: the material and the speed a quench or impact needs
+#: the material and the speed a quench or impact needs (with those a protocol requires: range_context)
 RANGE_CONTEXT = ("protocol", "material", *MATERIAL_KEYS, "speed")
 #: settings that name one thing twice: giving both would leave one of them unused
 ALIASES = (("critical_stress", "sigma_c"),)
@@ -40,9 +53,10 @@ ALIASES = (("critical_stress", "sigma_c"),)
 def point_value(name: str, value, label: str | None = None) -> object:
     """One sweep setting in SI (units parsed with pint, rodbreak.units), messages naming label (default
     the setting); UserError for an unknown setting."""
-    if name not in SETTING_KINDS:
-        raise UserError(f"sweep config: unknown setting {name!r}; valid: {', '.join(SETTING_KINDS)}")
-    kind = SETTING_KINDS[name]
+    kinds = setting_kinds()
+    if name not in kinds:
+        raise UserError(f"sweep config: unknown setting {name!r}; valid: {', '.join(kinds)}")
+    kind = kinds[name]
     if kind in PLAIN_KINDS:
         return parse_setting(value, kind, label or f"--{name}")
     return parse_quantity(value, kind, label or name)
@@ -75,7 +89,7 @@ def axis_size(name: str, values) -> int:
     """How many values a [grid] entry gives, without building them ('a:b:n' gives n)."""
     if isinstance(values, list):
         return len(values)
-    if not isinstance(values, str) or SETTING_KINDS.get(name, "str") in PLAIN_KINDS:
+    if not isinstance(values, str) or setting_kinds().get(name, "str") in PLAIN_KINDS:
         return 1
     parts = values.strip().split(":")
     if len(parts) == 3:
@@ -88,8 +102,8 @@ def axis_size(name: str, values) -> int:
 
 def axis_values(name: str, values) -> list:
     """The values of a [grid] entry in SI: a list, one value, or a 'start:stop:count' / comma range."""
-    if isinstance(values, str) and SETTING_KINDS.get(name, "str") not in PLAIN_KINDS:
-        return parse_range(values, SETTING_KINDS[name], name)
+    if isinstance(values, str) and setting_kinds().get(name, "str") not in PLAIN_KINDS:
+        return parse_range(values, setting_kinds()[name], name)
     return [point_value(name, v) for v in (values if isinstance(values, list) else [values])]
 
 
@@ -106,7 +120,7 @@ def distribution(name: str, spec) -> tuple:
     if len(spec) != len(names) + 1:
         raise UserError(f"{where}: a {kind} distribution takes {len(names)} value(s), "
                         f"['{kind}', {', '.join(names)}], got {shown(spec)}")
-    if kind != "fixed" and SETTING_KINDS.get(name, "str") in PLAIN_KINDS:
+    if kind != "fixed" and setting_kinds().get(name, "str") in PLAIN_KINDS:
         point_value(name, spec[1])  # an unknown setting is named as such
         raise UserError(f"{where}: {name} is not a quantity, so it can only be ['fixed', value], got {shown(spec)}")
     values = tuple(parse_quantity(value, "dimensionless", f"{where}: the {kind} {parameter} (a plain number)")
@@ -142,11 +156,11 @@ def check_ranges(bases: list[dict], distributions: dict[str, tuple], given: dict
     not truncated (given: the entries as written). How a drawn value goes with the point's other
     settings (a low sigma_c with a high twist) is checked on each drawn point (validate_points)."""
     contexts = {json.dumps(context, sort_keys=True, default=str): context
-                for context in ({k: v for k, v in base.items() if k in RANGE_CONTEXT} for base in bases)}
+                for context in ({k: v for k, v in base.items() if k in range_context(base)} for base in bases)}
     for name, spec in distributions.items():
         if spec[0] == "fixed":
             continue
-        unit = DIMENSIONS[SETTING_KINDS[name]][0]
+        unit = DIMENSIONS[setting_kinds()[name]][0]
         for end, value in zip(("low", "high"), distribution_range(spec)):
             for context in contexts.values():
                 try:
@@ -157,6 +171,14 @@ def check_ranges(bases: list[dict], distributions: dict[str, tuple], given: dict
                         f"{value:.4g}{f' {unit}' if unit else ''} (its {end} end: probability {TAIL:.1e} "
                         f"beyond): {exc}; narrow it, or draw from one that stays in range (lognormal or "
                         "weibull for a positive setting)") from None
+
+
+def range_context(base: dict) -> tuple[str, ...]:
+    """The settings of a base point a distribution's range is checked with: RANGE_CONTEXT and the
+    settings its protocol requires (Protocol.required)."""
+    from ..experiments_registry import protocol_class
+
+    return RANGE_CONTEXT + protocol_class(base.get("protocol", "twist")).required
 
 
 def describe(point: dict, names) -> str:
@@ -231,8 +253,8 @@ def sweep_plan(config: dict) -> tuple[list[dict], float]:
     if unknown:
         raise UserError(f"sweep config: unknown key(s) {', '.join(unknown)}; valid: {', '.join(SWEEP_SECTIONS)}")
     protocol = config.get("protocol", "twist")
-    if not isinstance(protocol, str) or protocol not in PROTOCOLS:
-        raise UserError(f"sweep config: protocol must be one of {', '.join(map(repr, PROTOCOLS))}, "
+    if not isinstance(protocol, str) or protocol not in protocol_names():
+        raise UserError(f"sweep config: protocol must be one of {', '.join(map(repr, protocol_names()))}, "
                         f"got {shown(protocol)}")
     samples = config_integer(config, "samples", 1, 1)
     seed = config_integer(config, "seed", 0, 0)
