@@ -16,7 +16,7 @@ equilibrium, ellipse, sweeps, release, impact.
 
 from .cascades import (default_snapshot_times, fragment_caption, plot_cascade_history,
                        plot_cascade_snapshots)
-from .drawing import (CRITERION_LABELS, FIGURE_SUFFIXES, GAP, RADIUS_SCALE, SCALE_BAR_LENGTH,
+from .drawing import (FIGURE_SUFFIXES, GAP, RADIUS_SCALE, SCALE_BAR_LENGTH,
                       STRESS_CMAP, DrawnRod, Plane, add_scale_bar, add_stress_colorbar, add_tube,
                       bending_plane, cell_edges, crack_marker_size, criterion_label,
                       critical_stress_of, default_gap, drawn_rod, new_figure, points_per_metre,
@@ -33,6 +33,6 @@ __all__ = ["default_snapshot_times", "fragment_caption", "plot_cascade_history",
            "bending_plane", "cell_edges", "crack_marker_size", "critical_stress_of", "default_gap",
            "drawn_rod", "new_figure", "points_per_metre", "save_figure", "stress_norm",
            "tube_segments", "tube_width", "update_tube", "plot_equilibrium", "plot_phase_diagram",
-           "plot_quench_scaling", "power_law_exponent", "CRITERION_LABELS", "criterion_label",
+           "plot_quench_scaling", "power_law_exponent", "criterion_label",
            "CRITERION_STYLES", "critical_ellipse_curve", "criterion_stresses", "plot_critical_ellipse",
            "agreement_caption", "plot_impact_scaling", "plot_release"]

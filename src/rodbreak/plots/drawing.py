@@ -187,19 +187,13 @@ def add_scale_bar(ax, length: float = SCALE_BAR_LENGTH, loc: str = "lower right"
     return bar
 
 
-#: what each stress criterion of fracture.CRITERIA measures: (quantity, its meaning and equation)
-CRITERION_LABELS = {"paper": ("effective stress σ", "paper criterion, Eq. 2"),
-                    "von_mises": ("von Mises stress σ", "cross-section, Eq. 4"),
-                    "principal": ("max principal stress σ", "rod surface, Eq. 5")}
-
-
 def criterion_label(criterion: str | int, unit: str = "MPa", meaning: bool = True) -> str:
-    """Axis label of a criterion's stress (name or code, see fracture.CRITERIA) in unit, with
+    """Axis label of a criterion's stress (name or code; the table model.criteria) in unit, with
     (meaning=True) what it is on a second line: e.g. "effective stress σ [MPa]\n(paper criterion, Eq. 2)"."""
-    from ..fracture import criterion_name
+    from ..model.criteria import criterion as table_criterion
 
-    quantity, description = CRITERION_LABELS[criterion_name(criterion)]
-    return f"{quantity} [{unit}]" + (f"\n({description})" if meaning else "")
+    entry = table_criterion(criterion)
+    return f"{entry.quantity} [{unit}]" + (f"\n({entry.description})" if meaning else "")
 
 
 def critical_stress_of(result) -> float | None:

@@ -14,7 +14,7 @@ def plot_equilibrium(eq, *, sigma_c: float | None = None, radius_scale: float = 
     """An Equilibrium: its shape in the bending plane [cm] coloured by stress, curvature [1/m]
     (and twist density [rad/m]) and effective stress [MPa] against arc length [cm], sigma_c
     (argument, else the material's) and the peak marked; the stress axis names the criterion
-    (CRITERION_LABELS)."""
+    (the table model.criteria)."""
     material = eq.rod.material
     sigma_c = material.critical_stress if sigma_c is None else float(sigma_c)
     s_cm = np.asarray(eq.arc_length) * 100

@@ -116,6 +116,20 @@ class StateSchema:
                                      f"for {n_vertices} vertices, got {value.dtype} {value.shape}")
 
 
+@dataclass(frozen=True)
+class StaticsKernels:
+    """A model's pieces of the statics solvers: unknowns per vertex (the generalised coordinates
+    interleaved per vertex), the Hessian's half bandwidth, and the compiled update_frames(geo),
+    internal_forces(geo, stiffness, bc, force, torque, energy) and assemble_hessian(geo, stiffness,
+    stage_link, band) of its energy."""
+
+    dofs_per_vertex: int
+    bandwidth: int
+    update_frames: object
+    internal_forces: object
+    assemble_hessian: object
+
+
 class RodModel(ABC):
     """A rod model: its state schema and samples, its compiled kernels, and what the solvers ask of it.
 
@@ -156,6 +170,19 @@ class RodModel(ABC):
     @abstractmethod
     def stable_time_step(self, rod) -> float:
         """The largest stable time step of the model's integrator for this rod [s]."""
+
+    @abstractmethod
+    def stability_limit(self, material, n_elements: int) -> float:
+        """The stable time step [s] of a rod of material in n_elements equal elements."""
+
+    @abstractmethod
+    def resolve(self, material, min_fragment_length: float, n_elements="auto", dt: float | None = None,
+                fracture_model=None, warn: bool = True):
+        """The automatic (or checked) mesh and time step of a cascade run (a resolution.Resolution)."""
+
+    @abstractmethod
+    def statics(self) -> "StaticsKernels":
+        """What the statics solvers (Newton on the discrete energy) take from the model."""
 
     @abstractmethod
     def split(self, rod, vertex: int):

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from ... import kernels
-from ..base import RodModel, register_rod_model
+from ..base import RodModel, StaticsKernels, register_rod_model
 from .state import SAMPLES, STATE
 
 
@@ -40,6 +40,25 @@ class DiscreteElasticRod(RodModel):
         """Largest stable Verlet step [s]: min over edges of stretch h / c_E, twist h / c_theta,
         bending h^2 / (2 sqrt(EI / rho A)) (Material.stable_time_step of the shortest edge)."""
         return rod.material.stable_time_step(float(np.min(rod.rest_lengths[rod.link_on])))
+
+    def stability_limit(self, material, n_elements: int) -> float:
+        """Verlet stability limit [s] of N equal edges (resolution.stability_limit)."""
+        from ...resolution import stability_limit
+
+        return stability_limit(material, n_elements)
+
+    def resolve(self, material, min_fragment_length: float, n_elements="auto", dt: float | None = None,
+                fracture_model=None, warn: bool = True):
+        """resolution.resolve: N resolving the fracture model's filter wavelength and lambda, dt a
+        safe fraction of the Verlet limit."""
+        from ...resolution import resolve
+
+        return resolve(material, min_fragment_length, n_elements, dt, fracture_model, warn)
+
+    def statics(self) -> StaticsKernels:
+        """4 unknowns per vertex (x, y, z, and the twist of the edge that follows), bandwidth 10."""
+        return StaticsKernels(kernels.DOF_PER_VERTEX, kernels.BANDWIDTH, kernels.update_frames,
+                              kernels.internal_forces, kernels.assemble_hessian)
 
     def split(self, rod, vertex: int):
         """Rod.split_at: the vertex doubled, a gap link between the copies."""
