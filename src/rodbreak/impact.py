@@ -139,9 +139,9 @@ class ImpactProtocol(Protocol):
     required = ("speed",)
     settings: ClassVar[dict[str, Setting]] = {
         "speed": Setting("speed", None, "impact speed V, e.g. 30m/s"),
-        "drive": Setting("str", "struck", "struck: the rod moves at V onto a held end; both: both ends driven "
+        "drive": Setting("str", Impact.drive, "struck: the rod moves at V onto a held end; both: both ends driven "
                          "towards each other at V/2", metavar="DRIVE"),
-        "imperfection": Setting("length", DEFAULT_IMPERFECTION, "RMS of the initial straightness error the "
+        "imperfection": Setting("length", Impact.imperfection, "RMS of the initial straightness error the "
                                 "buckling grows from, e.g. 1um"),
     }
     #: impact_summary's keys a point's results carry besides the cascade's
@@ -329,6 +329,8 @@ def impact_sweep(material: Material, speeds, samples: int = 3, seed: int = 0, **
     """Impact runs at each speed [m/s] (K,) with `samples` seeds each: one row per run
     (impact_summary's keys and `sample`); settings go to Impact. Every speed's run is planned
     (Impact.plan, resources.check_plan) before the first starts."""
+    import pandas
+
     speeds = np.asarray(speeds, dtype=float).ravel()
     for speed in speeds:
         check_plan(Impact(material, float(speed), seed=seed, **settings).plan())

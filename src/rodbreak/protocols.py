@@ -314,10 +314,10 @@ class QuenchProtocol(Protocol):
     required = ("speed",)
     settings: ClassVar[dict[str, Setting]] = {
         "speed": Setting("speed", None, "relative speed of the ends, e.g. 3mm/s"),
-        "lambda0": Setting("length", REFERENCE_FRAGMENT_LENGTH, "the minimum fragment length lambda(v0) of "
+        "lambda0": Setting("length", Quench.lambda0, "the minimum fragment length lambda(v0) of "
                            "lambda(v) = lambda0 (v / v0)^(-1/4), e.g. 3cm"),
-        "v0": Setting("speed", REFERENCE_SPEED, "the reference speed v0 of lambda(v), e.g. 3mm/s"),
-        "lead_periods": Setting("dimensionless", LEAD_PERIODS, "the dynamics' lead before the quasi-static "
+        "v0": Setting("speed", Quench.v0, "the reference speed v0 of lambda(v), e.g. 3mm/s"),
+        "lead_periods": Setting("dimensionless", Quench.lead_periods, "the dynamics' lead before the quasi-static "
                                 "fracture point, in fundamental bending periods"),
     }
 

@@ -292,7 +292,7 @@ class ReleaseProtocol(Protocol):
         "curvature": Setting("curvature", None, "release a circular arc of this uniform curvature kappa0, held "
                              "by clamps, e.g. '10 1/m'", "none: the elastica of --end-distance"),
         "position": Setting("length", None, "arc length of the cut (--mode cut), e.g. 12cm", "L / 2"),
-        "mode": Setting("str", "cut", "cut: a crack at --position; end: the far end let go (the joint next to "
+        "mode": Setting("str", Release.mode, "cut: a crack at --position; end: the far end let go (the joint next to "
                         "its holder cut)", metavar="MODE"),
     }
 

@@ -32,7 +32,7 @@ SECONDS_PER_VERTEX_STEP = 85e-9
 #: (cascade.run_cascade's cascade_window): the twist protocol's 2 ms after its first crack at
 #: t = 0, well past the time the bending waves of a crack take to reach the ends of a 24 cm rod
 #: (declared once, with the settings: experiments_registry)
-from .experiments_registry import CASCADE_WINDOW  # noqa: E402
+from .experiments_registry import CASCADE_WINDOW  # noqa: E402, F401  (re-exported)
 #: most time steps of one run
 MAX_STEPS = 10 ** 9
 #: longest expected wall time of one run [s]

@@ -17,8 +17,8 @@ from ..units import UserError
 from .option_names import named_options
 from .output import as_list, emit
 from .progress import cascade_options, feedback_for, note_compiling
-from .settings import (CONFIG_HELP, JSON_HELP, RUN_SETTINGS, SHAPE_SETTINGS, help_text, load_config, material_from,
-                       model_from, option, resolve, setting_options)
+from .settings import (CONFIG_HELP, JSON_HELP, RUN_SETTINGS, SHAPE_SETTINGS, api_settings, help_text, load_config,
+                       material_from, model_from, option, resolve, setting_options)
 from .stopping import saved_on_interrupt
 
 Opt = typer.Option
@@ -124,28 +124,27 @@ def note_relaxed_shape(summary: dict) -> None:
 
 
 def run_experiment(settings: dict, progress: Callable[[float, float], None] | None = None):
-    """The cascade of the settings' experiment (replay if end-distance is set, else predict);
-    progress(time, duration) [s] is handed to the cascade loop (progress.cascade_options tells
-    whether it takes one)."""
-    from ..cascade import predict, replay
+    """The cascade of the settings' experiment, the twist protocol's (experiments_registry: replay if
+    end-distance is set, else predict); progress(time, duration) [s] is handed to the cascade loop
+    (progress.cascade_options tells whether it takes one)."""
+    from ..experiments_registry import protocol_class
+    from ..protocols import PointSpec
 
     with named_options():  # the material's own checks (critical_stress, min_fragment_length) name the options
         mat = material_from(settings)
-    options = {"duration": settings["duration"], "cascade_window": settings["cascade-window"], "dt": settings["dt"],
-               "sample_interval": settings["sample-interval"], "seed": settings["seed"],
-               "strength_disorder": settings["strength-disorder"],
-               "weibull_modulus": settings["weibull-modulus"],
-               "shape_disorder": settings["shape-disorder"],
-               "freeze_fragments": not settings["free-fragments"]}
+    options = {**api_settings(settings, RUN_CASCADE_OPTIONS), "freeze_fragments": not settings["free-fragments"]}
     if progress is not None:
         options["progress"] = progress
     with named_options():  # a setting's message names its option (--crack-speed, --duration, --cascade-window)
-        common = dict(min_fragment_length=settings["min-fragment-length"],
-                      n_elements=settings["elements"], criterion=settings["criterion"],
-                      fracture_model=model_from(settings), **options)
-        if settings["end-distance"] is not None:
-            return replay(mat, settings["end-distance"], settings["twist"], **common)
-        return predict(mat, settings["twist"], critical_stress=settings["critical-stress"], **common)
+        spec = PointSpec("twist", mat, {**api_settings(settings, ("end_distance", "critical_stress", "twist",
+                                                                  "min_fragment_length", "n_elements", "criterion")),
+                                        "fracture_model": model_from(settings), "cascade": options})
+        return protocol_class("twist").run(spec)
+
+
+#: the settings of `rodbreak run` that go to the cascade (run_cascade's options) as they are
+RUN_CASCADE_OPTIONS = ("duration", "cascade_window", "dt", "sample_interval", "seed", "strength_disorder",
+                       "weibull_modulus", "shape_disorder")
 
 
 #: the files of a run's --output folder, and those written with --movie

@@ -39,6 +39,11 @@ def option_name(name: str) -> str:
     return SETTINGS[name].option or name.replace("_", "-")
 
 
+def api_settings(settings: dict, names: tuple[str, ...]) -> dict:
+    """The values of a command's settings (resolve's, by option) by their Python names (the API's)."""
+    return {name: settings[option_name(name)] for name in names}
+
+
 def options_of(*names: str, **shown: str) -> dict[str, Setting]:
     """The registered settings of names by their options (option_name), each with its --help default
     replaced where shown names it (by setting name)."""
