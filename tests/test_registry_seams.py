@@ -172,3 +172,18 @@ def test_each_default_is_declared_once():
 # --- criteria ------------------------------------------------------------------------------
 # A registered stress criterion (fracture.CRITERIA) goes here: one defined in this file, run through
 # rb.run_point and `rodbreak sweep` with a protocol above, its outputs checked as the protocol's are.
+
+
+def test_rodbreak_run_takes_its_options_from_the_settings_table():
+    import inspect
+
+    from rodbreak.cli.experiment import RUN_OPTIONS, run
+    from rodbreak.cli.settings import RUN_SETTINGS, option_name
+
+    params = inspect.signature(run).parameters
+    assert set(RUN_OPTIONS) == set(RUN_SETTINGS)  # every setting of the table is an option, once
+    for name in RUN_OPTIONS:
+        info = params[name.replace("-", "_")].default
+        assert info.default is None and RUN_SETTINGS[name].help.split(",")[0] in info.help
+    assert option_name("n_elements") == "elements" and option_name("cascade_window") == "cascade-window"
+    assert "2 ms" in params["duration"].default.help  # the table's default, as --help shows it

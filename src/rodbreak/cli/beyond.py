@@ -99,10 +99,11 @@ def release(
         result = Release(mat, **settings).run()
     summary = result.summary()
     if figure is not None:
+        from ..experiments_registry import protocol_class
         from ..plots import save_figure
-        from ..plots.release import plot_release
 
-        summary["figure"] = str(save_figure(plot_release(result), figure)[0])
+        drawn = protocol_class("release", sweepable=False).figure(result)  # the protocol's own figure
+        summary["figure"] = str(save_figure(drawn, figure)[0])
     emit(summary, as_json, "rodbreak release")
 
 
@@ -297,9 +298,10 @@ def _one_impact(ctx, speed: float, seed: int, settings: dict, figure, as_json: b
         result = Impact(mat, speed, seed=seed, **options).run()
     summary = impact_summary(result)
     if figure is not None:
-        from ..plots import plot_cascade_history, save_figure
+        from ..experiments_registry import protocol_class
+        from ..plots import save_figure
 
-        summary["figure"] = str(save_figure(plot_cascade_history(result), figure)[0])
+        summary["figure"] = str(save_figure(protocol_class("impact").figure(result), figure)[0])
     return summary
 
 
