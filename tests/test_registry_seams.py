@@ -145,7 +145,8 @@ def test_rodbreak_sweep_runs_the_registered_protocol(compression, tmp_path, caps
 
 def test_a_bad_setting_of_the_registered_protocol_is_one_line_naming_it(compression, tmp_path, capsys):
     config = tmp_path / "sweep.toml"
-    config.write_text('protocol = "compression"\n[grid]\ncompression = [0.25, 1.5]\n[fixed]\nfracture_model = "paper"\n')
+    config.write_text('protocol = "compression"\n[grid]\ncompression = [0.25, 1.5]\n'
+                      '[fixed]\nfracture_model = "paper"\n')
     assert cli.main(["sweep", str(config), "--out", str(tmp_path / "out"), "--workers", "1"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert err == ["rodbreak: error: sweep config: point 1 (compression=1.5): compression must be in [0, 1], "

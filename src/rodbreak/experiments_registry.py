@@ -131,8 +131,9 @@ def point_kinds() -> dict[str, str]:
 
 def _declare_generic() -> None:
     """The material's constants, run_cascade's options, the fracture model's and the experiment's
-    generic settings (those the commands read at start-up, before any protocol's module is imported:
-    end_distance of the twist protocol, the release and `rodbreak shape` among them) (the 2 ms cascade window and duration: CASCADE_WINDOW)."""
+    generic settings: those the commands read at start-up, before any protocol's module is imported
+    (end_distance of the twist protocol, the release and `rodbreak shape` among them); the 2 ms
+    cascade window and duration are CASCADE_WINDOW."""
     for name, spec in {
         "material": Setting("str", "spaghetti", "material preset (the constants below override its values)",
                             metavar="NAME"),
@@ -209,8 +210,8 @@ class Protocol:
     settings (its own, by point name; the generic ones are declared once here), own_min_fragment_length
     (True: a point's min_fragment_length is the protocol's own setting, not the material's constant),
     required (the settings every point of it must carry, e.g. a speed: a sweep checks a distribution's
-    range with them) and sweepable (False: not a sweep point's protocol), and define parse, run, plan and summary
-    (figure where the protocol has one of its own)."""
+    range with them) and sweepable (False: not a sweep point's protocol), and define parse, run, plan
+    and summary (figure where the protocol has one of its own)."""
 
     name: ClassVar[str] = ""
     settings: ClassVar[dict[str, Setting]] = {}
@@ -267,9 +268,10 @@ PROTOCOL_CLASSES: dict[str, type[Protocol]] = {}
 
 
 def register_protocol(cls: type[Protocol]) -> type[Protocol]:
-    """Register a Protocol subclass under cls.name (also a class decorator): its settings are added
-    to the settings registry (declare_setting; a sweep point's settings where cls.sweepable), and every place that dispatches a protocol by name
-    finds it. A name registered again is replaced (a module reloaded). Returns cls."""
+    """Register a Protocol subclass under cls.name (also a class decorator), after the built-in ones:
+    its settings are added to the settings registry (declare_setting; a sweep point's settings where
+    cls.sweepable), and every place that dispatches a protocol by name finds it. A name registered
+    again is replaced (a module reloaded). Returns cls."""
     if not (isinstance(cls, type) and issubclass(cls, Protocol)) or not cls.name:
         raise TypeError(f"a protocol must be a Protocol subclass with a name, got {cls!r}")
     _builtins()
@@ -305,7 +307,9 @@ def _builtins() -> None:
         from importlib.metadata import entry_points
 
         for entry in entry_points(group=ENTRY_POINTS):
-            entry.load()
+            loaded = entry.load()  # a module registers its protocol as it is imported; a class is registered here
+            if isinstance(loaded, type) and issubclass(loaded, Protocol) and loaded.name not in PROTOCOL_CLASSES:
+                register_protocol(loaded)
 
 
 def protocol_names(sweepable: bool = True) -> tuple[str, ...]:
@@ -322,6 +326,6 @@ def protocol_class(name: Any, sweepable: bool = True) -> type[Protocol]:
     return PROTOCOL_CLASSES[name]
 
 
-__all__ = ["CASCADE_WINDOW", "Setting", "SETTINGS", "POINT_KINDS", "declare_setting", "setting", "default", "check_setting",
-           "group", "point_kinds", "Protocol", "PointContext", "PROTOCOL_CLASSES", "register_protocol",
+__all__ = ["CASCADE_WINDOW", "Setting", "SETTINGS", "POINT_KINDS", "declare_setting", "setting", "default",
+           "check_setting", "group", "point_kinds", "Protocol", "PointContext", "PROTOCOL_CLASSES", "register_protocol",
            "unregister_protocol", "protocol_names", "protocol_class", "time_text"]

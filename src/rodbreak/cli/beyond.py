@@ -16,7 +16,7 @@ from .option_names import COMMON_OPTION_NAMES
 from .option_names import named_options as named_settings
 from .output import emit
 from .progress import SweepWatch, feedback_for, note_compiling
-from .settings import CASCADE_SETTINGS, JSON_HELP, help_text, integer_parser
+from .settings import CASCADE_SETTINGS, JSON_HELP, help_text, integer_parser, typed_default
 from .studies import MODEL_HELP, NO_SCHEDULER, SCHEDULER_HELP, WORKERS_HELP
 
 Opt = typer.Option
@@ -60,14 +60,14 @@ def release(
         "minimum fragment length lambda of a second fracture, e.g. 3cm", "the material's, else 3 cm")),
     critical_stress: Optional[str] = Opt(None, metavar="STRESS", help=help_text(
         "critical stress of a second fracture, e.g. 19MPa", "the peak stress before the release")),
-    elements: str = Opt("auto", metavar="N", help=help_text(CASCADE_SETTINGS["elements"].help)),
-    fracture_model: str = Opt("dynamic", metavar="MODEL", help=help_text(
+    elements: str = Opt(typed_default("elements"), metavar="N", help=help_text(CASCADE_SETTINGS["elements"].help)),
+    fracture_model: str = Opt(typed_default("fracture-model"), metavar="MODEL", help=help_text(
         "dynamic: the cut opens over the crack's opening time (the similarity solution holds after "
         "it); paper: at once")),
     duration: Optional[str] = Opt(None, metavar="TIME", help=help_text(
         "time simulated after the release, e.g. 1ms", "the similarity window and a quarter more, at least 1 ms")),
     cascade_window: Optional[str] = Opt(None, metavar="TIME", help=help_text(WINDOW.help, WINDOW.shown)),
-    material: str = Opt("spaghetti", metavar="NAME", help=help_text("material preset")),
+    material: str = Opt(typed_default("material"), metavar="NAME", help=help_text("material preset")),
     figure: Optional[Path] = Opt(None, metavar="FILE", help=help_text(FIGURE_HELP)),
     as_json: bool = Opt(False, "--json", metavar="", help=help_text(JSON_HELP)),
 ) -> None:
@@ -174,14 +174,14 @@ def impact(
         "RMS of the initial straightness error the buckling grows from, e.g. 1um")),
     seed: int = Opt(1, parser=integer_parser("--seed"), metavar="SEED",
                     help=help_text("random seed of the straightness error")),
-    elements: str = Opt("auto", metavar="N", help=help_text(
+    elements: str = Opt(typed_default("elements"), metavar="N", help=help_text(
         "number of rod elements N, or auto: the cascade's converged mesh, and at least 10 edges per "
         "buckling wavelength")),
-    fracture_model: str = Opt("dynamic", metavar="MODEL", help=help_text(MODEL_HELP)),
+    fracture_model: str = Opt(typed_default("fracture-model"), metavar="MODEL", help=help_text(MODEL_HELP)),
     duration: Optional[str] = Opt(None, metavar="TIME", help=help_text(
         "time simulated, e.g. 1ms", "2 L / c plus 12 e-foldings of the fastest buckling mode")),
     cascade_window: Optional[str] = Opt(None, metavar="TIME", help=help_text(WINDOW.help, WINDOW.shown)),
-    material: str = Opt("spaghetti", metavar="NAME", help=help_text("material preset")),
+    material: str = Opt(typed_default("material"), metavar="NAME", help=help_text("material preset")),
     workers: Optional[int] = Opt(None, parser=integer_parser("--workers"), metavar="N",
                                  help=help_text(WORKERS_HELP, "all cores, as many as fit in memory")),
     scheduler: Optional[str] = Opt(None, metavar="ADDRESS", help=help_text(SCHEDULER_HELP, NO_SCHEDULER)),

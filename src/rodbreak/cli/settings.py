@@ -64,6 +64,13 @@ CASCADE_SETTINGS = options_of("n_elements", "fracture_model", "crack_speed", "in
                               "cascade_window", "dt", "sample_interval", "free_fragments")
 
 
+def typed_default(option: str) -> str:
+    """A CASCADE_SETTINGS or MATERIAL_SETTINGS option's default as a command's text default (the
+    table's, as --help shows it without spaces: '2ms', 'dynamic', 'spaghetti', 'auto')."""
+    setting = {**MATERIAL_SETTINGS, **CASCADE_SETTINGS}[option]
+    return (setting.shown or str(setting.default)).replace(" ", "") if setting.kind == "time" else str(setting.default)
+
+
 #: --critical-stress of the commands that predict the fracture point with it
 PREDICT_HELP = ("predict: bend until the peak stress reaches the critical stress sigma_c (with "
                 "--strength-disorder or --weibull-modulus: until a joint's stress reaches its own strength, "

@@ -14,7 +14,7 @@ from ..material import ParameterError
 from ..units import UserError, parse_quantity, parse_range, shown
 from .output import emit
 from .progress import SweepWatch, feedback_for, note_compiling
-from .settings import CASCADE_SETTINGS, JSON_HELP, help_text, integer_parser, load_config
+from .settings import CASCADE_SETTINGS, JSON_HELP, help_text, integer_parser, load_config, typed_default
 
 Opt = typer.Option
 
@@ -173,11 +173,11 @@ def phase_diagram(
                        help=help_text("samples per grid point (with --strength-disorder)")),
     strength_disorder: str = Opt("0", metavar="RATIO", help=help_text(
         "relative spread of sigma_c along each rod, e.g. 2percent or 0.02")),
-    cascade_window: str = Opt("2ms", metavar="TIME", help=help_text(WINDOW_HELP)),
+    cascade_window: str = Opt(typed_default("cascade-window"), metavar="TIME", help=help_text(WINDOW_HELP)),
     seed: int = Opt(1, parser=integer_parser("--seed"), metavar="SEED",
                     help=help_text("random seed of the samples' disorder")),
-    material: str = Opt("spaghetti", metavar="NAME", help=help_text("material preset")),
-    fracture_model: str = Opt("dynamic", metavar="MODEL", help=help_text(MODEL_HELP)),
+    material: str = Opt(typed_default("material"), metavar="NAME", help=help_text("material preset")),
+    fracture_model: str = Opt(typed_default("fracture-model"), metavar="MODEL", help=help_text(MODEL_HELP)),
     workers: Optional[int] = Opt(None, parser=integer_parser("--workers"), metavar="N",
                                  help=help_text(WORKERS_HELP, "all cores, as many as fit in memory")),
     scheduler: Optional[str] = Opt(None, metavar="ADDRESS", help=help_text(SCHEDULER_HELP, NO_SCHEDULER)),
@@ -216,11 +216,11 @@ def quench(
     samples: int = Opt(2, parser=integer_parser("--samples"), metavar="N", help=help_text("samples per speed")),
     strength_disorder: str = Opt("0.02", metavar="RATIO", help=help_text(
         "relative spread of sigma_c along each rod, e.g. 2percent or 0.02")),
-    cascade_window: str = Opt("2ms", metavar="TIME", help=help_text(WINDOW_HELP)),
+    cascade_window: str = Opt(typed_default("cascade-window"), metavar="TIME", help=help_text(WINDOW_HELP)),
     seed: int = Opt(3, parser=integer_parser("--seed"), metavar="SEED",
                     help=help_text("random seed of the samples' disorder")),
-    material: str = Opt("spaghetti", metavar="NAME", help=help_text("material preset")),
-    fracture_model: str = Opt("dynamic", metavar="MODEL", help=help_text(MODEL_HELP)),
+    material: str = Opt(typed_default("material"), metavar="NAME", help=help_text("material preset")),
+    fracture_model: str = Opt(typed_default("fracture-model"), metavar="MODEL", help=help_text(MODEL_HELP)),
     workers: Optional[int] = Opt(None, parser=integer_parser("--workers"), metavar="N",
                                  help=help_text(WORKERS_HELP, "all cores, as many as fit in memory")),
     scheduler: Optional[str] = Opt(None, metavar="ADDRESS", help=help_text(SCHEDULER_HELP, NO_SCHEDULER)),
