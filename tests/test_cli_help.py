@@ -281,10 +281,8 @@ def test_cold_kernel_cache_is_detected(tmp_path, rodbreak, monkeypatch):
     assert progress.kernels_cached()
     # numba's index files, where it looks for the compiled kernels, in an empty folder instead
     # (as NUMBA_CACHE_DIR=empty would have it): a cold cache
-    from rodbreak import kernels
-
-    for name in progress.KERNEL_ENTRY_POINTS:
-        index = getattr(kernels, name)._cache._cache_file
+    for function in progress.kernel_entry_points():
+        index = function._cache._cache_file
         monkeypatch.setattr(index, "_index_path", str(tmp_path / os.path.basename(index._index_path)))
         assert not os.path.exists(index._index_path)
     assert not progress.kernels_cached()

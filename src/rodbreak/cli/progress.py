@@ -37,17 +37,24 @@ COMPILING = "compiling kernels (first run only, ~20 s)"
 #: (milliseconds) stays one line
 COMPILING_DELAY = 1.0
 #: the compiled kernels a run calls from Python (the others are compiled with them)
-KERNEL_ENTRY_POINTS = ("integrate", "internal_forces", "joint_measures", "update_frames", "assemble_hessian")
+KERNEL_ENTRY_POINTS = ("internal_forces", "joint_measures", "update_frames", "assemble_hessian")
+
+
+def kernel_entry_points() -> list:
+    """The compiled functions a run calls from Python: the default rod model's loop (integrate)
+    and its kernels named in KERNEL_ENTRY_POINTS."""
+    from .. import kernels
+    from ..rods import rod_model
+
+    return [rod_model().compiled().integrate, *(getattr(kernels, name) for name in KERNEL_ENTRY_POINTS)]
 
 
 def kernels_cached() -> bool:
     """Whether numba's on-disk cache holds the kernels of a run for their current sources (its
     index files, where numba itself looks: NUMBA_CACHE_DIR or __pycache__); False: the first
     call compiles them (~20 s). True where the cache cannot be inspected."""
-    from .. import kernels
-
-    for name in KERNEL_ENTRY_POINTS:
-        cache = getattr(getattr(kernels, name, None), "_cache", None)
+    for function in kernel_entry_points():
+        cache = getattr(function, "_cache", None)
         load_index = getattr(getattr(cache, "_cache_file", None), "_load_index", None)
         if load_index is None:  # caching off or another numba: nothing to tell
             continue
