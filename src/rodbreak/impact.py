@@ -144,6 +144,8 @@ class ImpactProtocol(Protocol):
         "imperfection": Setting("length", Impact.imperfection, "RMS of the initial straightness error the "
                                 "buckling grows from, e.g. 1um"),
     }
+    #: the cascade options of a point that Impact takes itself (the others go to its run)
+    TIMING = ("seed", "duration", "dt", "cascade_window")
     #: impact_summary's keys a point's results carry besides the cascade's
     SUMMARY_KEYS = ("impact_stress_pa", "buckling_wavelength_m", "measured_buckling_wavelength_m",
                     "mean_fragment_length_m", "median_fragment_length_m")
@@ -177,7 +179,7 @@ class ImpactProtocol(Protocol):
         """(the point's Impact, the cascade options its run takes besides)."""
         settings = {k: v for k, v in spec.settings.items() if k != "twist"}
         options = dict(settings.pop("cascade"))
-        timing = {k: options.pop(k) for k in ("seed", "duration", "dt", "cascade_window") if k in options}
+        timing = {k: options.pop(k) for k in ImpactProtocol.TIMING if k in options}
         return Impact(spec.material, **settings, **timing), options
 
     @classmethod

@@ -151,10 +151,10 @@ MODEL_KINDS = {name: SETTINGS[name].kind for name in GROUPS["model"]}
 MATERIAL_KEYS = tuple(MATERIAL_KINDS)
 CASCADE_KEYS = tuple(CASCADE_KINDS)
 MODEL_KEYS = tuple(MODEL_KINDS)
+#: the quench's own settings besides its speed (QuenchProtocol.settings)
 QUENCH_KEYS = ("lambda0", "v0", "lead_periods")
-IMPACT_KEYS = ("drive", "imperfection")
-#: the cascade options an impact point gives Impact itself
-IMPACT_TIMING = ("seed", "duration", "dt", "cascade_window")
+#: the impact's own settings besides its speed, and the cascade options an impact point gives Impact itself
+IMPACT_KEYS, IMPACT_TIMING = ("drive", "imperfection"), ImpactProtocol.TIMING
 
 
 @dataclass(frozen=True)
