@@ -8,6 +8,7 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
+from ..experiments_registry import CASCADE_WINDOW
 from ..history import History, format_time
 from ..rod import Rod
 
@@ -71,7 +72,7 @@ class CascadeSettings(Mapping):
     switch_end_distance: float | None = None        # quench: where the dynamics took over [m]
     kinetic_to_elastic: float | None = None         # quench: energy ratio at the switch
     weibull_modulus: float | None = None   # Weibull joint strengths (strength.py), else None
-    cascade_window: float = 2e-3           # the cascade: what breaks this long after the first crack [s]
+    cascade_window: float = CASCADE_WINDOW  # the cascade: what breaks this long after the first crack [s]
     stop_at_window: bool = False           # the run ended at the window's end (else it lasted duration)
 
     def __getitem__(self, key: str):
