@@ -76,10 +76,16 @@ class Free:
 
 @dataclass(frozen=True)
 class Pinned:
-    """End vertex held (or moved at `velocity` [m/s]); tangent and twist free."""
+    """End vertex held (or moved at `velocity` [m/s]); tangent free; twist free, or, with twist_angle
+    (+ twist_rate t) [rad, rad/s], gripped by a rotary stage on the end edge, the angle measured from
+    `axis` as for Clamped, the edge free to tilt (Greenhill's pinned end: on the straight rod its
+    twisting moment acts along the fixed axis)."""
 
     end: str = "start"
     velocity: tuple = (0.0, 0.0, 0.0)
+    twist_angle: float | None = None
+    twist_rate: float = 0.0
+    axis: tuple = (0.0, 0.0, 1.0)
 
     def constraints(self, rod: Rod) -> list[Constraint]:
         """The end vertex follows the prescribed velocity."""
@@ -87,8 +93,12 @@ class Pinned:
         return _fixed_vertex(vertex, np.asarray(self.velocity, float))
 
     def stages(self, rod: Rod) -> list[Stage]:
-        """No stage: twist free."""
-        return []
+        """No stage (twist free), unless twist_angle is given."""
+        if self.twist_angle is None:
+            return []
+        _, _, link = end_vertices(rod, self.end)
+        return [Stage(link, unit(self.axis), float(self.twist_angle), float(self.twist_rate),
+                      1.0 if self.end == "start" else -1.0)]
 
 
 @dataclass(frozen=True)

@@ -47,20 +47,22 @@ Modules: problem (the energy at fixed D and Tw, DOFs, checks), newton (the solve
 snap (following a loss of stability).
 """
 
-from .equilibrium import Equilibrium, end_distance_derivative, equilibrium, relaxed
+from .equilibrium import (Equilibrium, end_distance_derivative, equilibrium, lowest_eigenvalue, relaxed,
+                          straight_equilibrium)
 from .newton import MAX_ESCAPES, STEP_TOL
 from .paths import (CONTINUATION_MAX_ITER, LADDER_STEP, LoadingLadders, LoadingPath,
                     critical_curvature_at, default_end_distances, fracture_end_distance,
                     ladder_end_distance, loaded_equilibrium, loading_path)
 from .problem import (DEFAULT_ELEMENTS, DEFAULT_MAX_ITER, DEFAULT_TOL, ROUNDOFF_MARGIN, StaticsError,
                       boundary_conditions, check_end_distance, check_twist, check_twist_below_yield,
-                      fixed_dofs, max_twist, roundoff_residual)
+                      fixed_dofs, max_twist, roundoff_residual, statics_boundary)
 from . import newton, snap  # noqa: F401 (the modules, for tests that patch their constants)
 from .snap import SNAP_EXPLICIT_ELEMENTS
 
-__all__ = ["Equilibrium", "end_distance_derivative", "equilibrium", "relaxed", "MAX_ESCAPES",
+__all__ = ["Equilibrium", "end_distance_derivative", "equilibrium", "lowest_eigenvalue", "relaxed",
+           "straight_equilibrium", "MAX_ESCAPES",
            "STEP_TOL", "CONTINUATION_MAX_ITER", "LADDER_STEP", "LoadingLadders", "LoadingPath", "critical_curvature_at",
            "default_end_distances", "fracture_end_distance", "ladder_end_distance", "loaded_equilibrium", "loading_path",
            "DEFAULT_ELEMENTS", "DEFAULT_MAX_ITER", "DEFAULT_TOL", "ROUNDOFF_MARGIN", "StaticsError",
            "boundary_conditions", "check_end_distance", "check_twist", "check_twist_below_yield",
-           "fixed_dofs", "max_twist", "roundoff_residual", "SNAP_EXPLICIT_ELEMENTS"]
+           "fixed_dofs", "max_twist", "roundoff_residual", "statics_boundary", "SNAP_EXPLICIT_ELEMENTS"]

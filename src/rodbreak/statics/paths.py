@@ -15,10 +15,10 @@ from ..elastica import solve_end_distance, solve_max_curvature
 from ..material import Material, ParameterError
 from ..rod import Rod
 
-from .equilibrium import (Equilibrium, _rod_from_initial, _solve, end_distance_derivative,
+from .equilibrium import (Equilibrium, _rod_from_initial, _snaps, _solve, end_distance_derivative,
                           equilibrium)
 from .problem import (DEFAULT_MAX_ITER, DEFAULT_TOL, StaticsError, check_end_distance, check_twist,
-                      check_twist_below_yield)
+                      check_twist_below_yield, statics_boundary)
 from .snap import _snap
 
 
@@ -44,9 +44,9 @@ LADDER_STEP = 0.036
 KEPT_LADDERS = 8
 
 
-def _solve_options(criterion: str) -> dict:
-    """The Newton settings every step of a loading path is solved with."""
-    return dict(tol=DEFAULT_TOL, max_iter=DEFAULT_MAX_ITER, criterion=criterion)
+def _solve_options(criterion: str, boundary=None) -> dict:
+    """The Newton settings and boundary conditions (None: the hinged stages) every step of a loading path is solved with."""
+    return dict(tol=DEFAULT_TOL, max_iter=DEFAULT_MAX_ITER, criterion=criterion, boundary=boundary)
 
 
 def ladder_end_distance(length: float, k: int) -> float:
@@ -65,14 +65,17 @@ class LoadingLadders:
         self._ladders: OrderedDict = OrderedDict()
 
     def step(self, material: Material, twist: float, k: int, n_elements: int | None,
-             criterion: str) -> Equilibrium:
-        """Step k >= 0 of the ladder (StaticsError where the path cannot be followed there)."""
+             criterion: str, boundary=None) -> Equilibrium:
+        """Step k >= 0 of the ladder (StaticsError where the path cannot be followed there) between the
+        ends of boundary (None: the hinged stages)."""
         key = (material, float(twist), n_elements, criterion)
+        if boundary is not None:
+            key += (tuple(boundary),)
         steps = self._ladders.pop(key, [])
         self._ladders[key] = steps
         while len(self._ladders) > self.max_ladders:
             self._ladders.popitem(last=False)
-        solve = _solve_options(criterion)
+        solve = _solve_options(criterion, boundary)
         while len(steps) <= k:
             d = ladder_end_distance(material.length, len(steps))
             if not steps:
@@ -82,43 +85,45 @@ class LoadingLadders:
         return steps[k]
 
     def steps_above(self, material: Material, twist: float, end_distance: float,
-                    n_elements: int | None, criterion: str) -> list[Equilibrium]:
+                    n_elements: int | None, criterion: str, boundary=None) -> list[Equilibrium]:
         """The ladder's steps at D > end_distance [m], in loading order."""
         out, k = [], 0
         while ladder_end_distance(material.length, k) > end_distance:
-            out.append(self.step(material, twist, k, n_elements, criterion))
+            out.append(self.step(material, twist, k, n_elements, criterion, boundary))
             k += 1
         return out
 
 
 def loaded_equilibrium(material: Material, end_distance: float, twist: float = 0.0,
                        n_elements: int | None = None, criterion: str = "paper",
-                       ladders: LoadingLadders | None = None) -> Equilibrium:
+                       ladders: LoadingLadders | None = None, boundary=None) -> Equilibrium:
     """The equilibrium an experiment reaches at end distance D [m]: twisted by Tw [rad] nearly
     straight, then bent along the canonical loading ladder down to D (a twisted rod can hold two
     stable shapes at one D, and the loading history picks one); where the branch is lost on the
     way, the state the rod snaps to, followed with damped dynamics (_snap), and the path
     continued on the new branch to D (if even that fails, the state solved afresh at D). At zero
     twist the elastica start is on the branch already. ladders: the LoadingLadders to take the
-    steps above D from and keep them in (the same result, faster for many Ds of one twist)."""
+    steps above D from and keep them in (the same result, faster for many Ds of one twist).
+    boundary: the ends (as for equilibrium; default the hinged stages)."""
     d = check_end_distance(end_distance, material.length)
     twist = check_twist(twist)
     fracture.criterion_code(criterion)
     if twist == 0.0 or d >= NEARLY_STRAIGHT * material.length:
-        return equilibrium(material, d, twist, n_elements=n_elements, criterion=criterion)
+        return equilibrium(material, d, twist, n_elements=n_elements, criterion=criterion, boundary=boundary)
+    statics_boundary(boundary, twist)   # refused before any solve
     ladders = LoadingLadders(1) if ladders is None else ladders
     try:
-        steps = ladders.steps_above(material, twist, d, n_elements, criterion)
-        solve = _solve_options(criterion)
+        steps = ladders.steps_above(material, twist, d, n_elements, criterion, boundary)
+        solve = _solve_options(criterion, boundary)
         return _next_step(material, twist, steps, d, solve)
     except StaticsError:
-        return equilibrium(material, d, twist, n_elements=n_elements, criterion=criterion)
+        return equilibrium(material, d, twist, n_elements=n_elements, criterion=criterion, boundary=boundary)
 
 
 def critical_curvature_at(material: Material, end_distance: float, twist: float = 0.0,
-                          n_elements: int | None = None) -> float:
+                          n_elements: int | None = None, boundary=None) -> float:
     """kappa_max [1/m] of the loaded equilibrium at end distance D [m] and twist Tw [rad] (maps a measured D at fracture to kappa_c)."""
-    return loaded_equilibrium(material, end_distance, twist, n_elements=n_elements).kappa_max
+    return loaded_equilibrium(material, end_distance, twist, n_elements=n_elements, boundary=boundary).kappa_max
 
 
 @dataclass
@@ -196,7 +201,7 @@ def default_end_distances(length: float, n_steps: int, d_min: float) -> np.ndarr
 def loading_path(material: Material, twist: float = 0.0, end_distances=None,
                  d_min: float | None = None, n_elements: int | None = None,
                  stop_at_stress: float | None = None, criterion: str = "paper",
-                 tol: float = DEFAULT_TOL, max_iter: int = DEFAULT_MAX_ITER) -> LoadingPath:
+                 tol: float = DEFAULT_TOL, max_iter: int = DEFAULT_MAX_ITER, boundary=None) -> LoadingPath:
     """Continuation in D from near-straight (NEARLY_STRAIGHT L) down to d_min (default 0.2 L) at twist Tw [rad].
 
     end_distances: decreasing array [m], or a number of steps (default PATH_STEPS, spaced evenly in
@@ -210,6 +215,8 @@ def loading_path(material: Material, twist: float = 0.0, end_distances=None,
     on along the new branch. With stop_at_stress [Pa] the path stops where the peak stress first
     reaches it, and D is refined by brentq to the point of equality, which becomes the last step
     (where the stress is first reached in a snap, the snapped state is the last step instead).
+    boundary: the ends (as for equilibrium; default the hinged stages); a lost branch is followed
+    through the snap for the hinged stages only (StaticsError for other ends).
     """
     length = material.length
     twist = check_twist(twist)
@@ -233,7 +240,8 @@ def loading_path(material: Material, twist: float = 0.0, end_distances=None,
             check_end_distance(d, length)
         if distances.size == 0 or np.any(np.diff(distances) >= 0.0):
             raise ParameterError("end_distances must be a non-empty, strictly decreasing sequence in (0, L)")
-    solve = dict(tol=tol, max_iter=max_iter, criterion=criterion)
+    statics_boundary(boundary, twist)   # refused before any solve
+    solve = dict(tol=tol, max_iter=max_iter, criterion=criterion, boundary=boundary)
     steps: list[Equilibrium] = []
     previous = None
     for d in distances:
@@ -297,15 +305,24 @@ def _next_step(material: Material, twist: float, steps: list, end_distance: floa
                solve: dict) -> Equilibrium:
     """The path's equilibrium at end_distance [m] after its last step: Newton from the continuation
     predictor (at most CONTINUATION_MAX_ITER iterations, no restarts); where that fails or ends on
-    an unstable equilibrium, the branch is lost and the rod snaps (_snap)."""
-    start = _rod_from_initial(material, end_distance, twist, _predictor(steps, end_distance))
+    an unstable equilibrium, the branch is lost and the rod snaps (_snap; for the hinged stages
+    only: between other ends a lost branch raises StaticsError)."""
+    boundary = solve.get("boundary")
+    conditions = None if boundary is None else statics_boundary(boundary, twist)
+    start = _rod_from_initial(material, end_distance, twist, _predictor(steps, end_distance), conditions)
     max_iter = min(int(solve["max_iter"]), CONTINUATION_MAX_ITER)
     try:
-        eq = _solve(start, end_distance, twist, solve["tol"], max_iter, solve["criterion"], escapes=0)
+        eq = _solve(start, end_distance, twist, solve["tol"], max_iter, solve["criterion"], escapes=0,
+                    conditions=conditions)
     except StaticsError:
+        if not _snaps(conditions, twist, None):
+            raise
         return _snap(material, twist, end_distance, start, solve)   # start: where Newton got to
     if eq.stable:
         return eq
+    if not _snaps(conditions, twist, None):
+        raise StaticsError(f"the loading path lost its branch at end_distance = {end_distance:g} m; the snap "
+                           "that follows is followed for the hinged stages only (boundary=None)")
     return _snap(material, twist, end_distance, eq.rod, solve)
 
 
@@ -467,7 +484,7 @@ def fracture_end_distance(material: Material, sigma_c: float | None = None, twis
                           criterion: str = "paper", n_elements: int | None = None,
                           d_min: float | None = None,
                           ladders: LoadingLadders | None = None,
-                          strengths: np.ndarray | None = None) -> tuple[float, Equilibrium]:
+                          strengths: np.ndarray | None = None, boundary=None) -> tuple[float, Equilibrium]:
     """(D [m], Equilibrium) where the peak stress first reaches sigma_c [Pa] (default material.critical_stress)
     on loading at twist Tw [rad] along the canonical loading ladder (taken from and kept in
     ladders, as loaded_equilibrium does), refined between its two steps about it; d_min [m]
@@ -475,8 +492,11 @@ def fracture_end_distance(material: Material, sigma_c: float | None = None, twis
     [Pa], drawn at the scale sigma_c (inf where a joint may not break, e.g. closer than lambda to an
     end): the first fracture is then where the stress first reaches a joint's own strength,
     max_i stress_i / strength_i = 1 (the weakest link), and the Equilibrium returned is the solved
-    state nearest to that D (within 2e-10 L) where it is reached (max_i >= 1)."""
+    state nearest to that D (within 2e-10 L) where it is reached (max_i >= 1). boundary: the ends
+    (as for equilibrium; default the hinged stages, for which alone the untwisted rod's fracture
+    point is refined about the closed-form elastica's)."""
     twist = check_twist(twist)
+    statics_boundary(boundary, twist)   # refused before any solve
     if sigma_c is None:
         if material.critical_stress is None:
             raise ParameterError("sigma_c must be given (> 0 Pa): the material has no critical_stress")
@@ -485,24 +505,25 @@ def fracture_end_distance(material: Material, sigma_c: float | None = None, twis
     d_min = 0.05 * material.length if d_min is None else d_min
     if strengths is None:
         point = _PeakStress(float(sigma_c))
-        if twist == 0.0:
+        if twist == 0.0 and boundary is None:
             found = _untwisted_fracture(material, float(sigma_c), criterion, n_elements, d_min)
             if found is not None:
                 return found.end_distance, found
     else:
         strengths, n_elements = _check_strengths(strengths, n_elements)
         point = _WeakestLink(float(sigma_c), strengths)
-        if twist == 0.0:
+        if twist == 0.0 and boundary is None:
             found = _untwisted_weakest_link(material, point, criterion, float(d_min))
             if found is not None:
                 return found.end_distance, found
     found = _ladder_fracture(material, point, twist, criterion, n_elements, float(d_min),
-                             LoadingLadders(1) if ladders is None else ladders)
+                             LoadingLadders(1) if ladders is None else ladders, boundary)
     return found.end_distance, found
 
 
 def _ladder_fracture(material: Material, point: "_PeakStress | _WeakestLink", twist: float, criterion: str,
-                     n_elements: int | None, d_min: float, ladders: LoadingLadders) -> Equilibrium:
+                     n_elements: int | None, d_min: float, ladders: LoadingLadders,
+                     boundary=None) -> Equilibrium:
     """The equilibrium where point.excess first reaches 0 down the loading ladder (then d_min [m]
     itself), refined by brentq between the steps about it (where it is first reached in a snap,
     the snapped state)."""
@@ -510,12 +531,12 @@ def _ladder_fracture(material: Material, point: "_PeakStress | _WeakestLink", tw
     sigma = point.sigma
     if not (math.isfinite(d_min) and 0.0 < d_min < NEARLY_STRAIGHT * length):
         raise ParameterError(f"d_min must be in (0, {NEARLY_STRAIGHT:g} L = {NEARLY_STRAIGHT * length:g} m), got {d_min!r}")
-    solve = _solve_options(criterion)
+    solve = _solve_options(criterion, boundary)
     steps: list[Equilibrium] = []
     k = 0
     while True:
         if ladder_end_distance(length, k) > d_min:
-            eq = ladders.step(material, twist, k, n_elements, criterion)
+            eq = ladders.step(material, twist, k, n_elements, criterion, boundary)
         else:
             eq = _next_step(material, twist, steps, d_min, solve)
         if point.excess(eq) >= 0.0:
