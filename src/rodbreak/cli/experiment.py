@@ -253,6 +253,9 @@ def shape(
     twist_damping: Optional[str] = option(SHAPE_SETTINGS, "twist-damping"),
     critical_stress: Optional[str] = option(SHAPE_SETTINGS, "critical-stress"),
     criterion: Optional[str] = option(SHAPE_SETTINGS, "criterion"),
+    ends: str = Opt("hinged", "--ends", metavar="KIND", help=help_text(
+        "how the ends are held: hinged (the experiments' rotary stages), clamped (end edges held, twist "
+        "gripped) or pinned (ball joints: tangent and twist free, --twist 0)", "hinged")),
     figure: Optional[Path] = Opt(None, metavar="FILE", help=help_text(
         "write a figure of the shape to FILE: .png, .pdf or .svg by its suffix (no suffix: both .png and .pdf)")),
     as_json: bool = Opt(False, "--json", metavar="", help=help_text(JSON_HELP)),
@@ -267,13 +270,14 @@ def shape(
         load_config(config))
     if settings["end-distance"] is None:
         raise UserError("--end-distance is required (e.g. '18cm')")
+    boundary = shape_boundary(ends, settings["twist"])
     mat = material_from(settings)
     n = shape_elements(mat, settings["elements"])
     with feedback_for(ctx, as_json) as feedback:
         note_compiling(feedback)
         eq = equilibrium(mat, settings["end-distance"], settings["twist"], n_elements=n,
-                         criterion=settings["criterion"])
-    payload = shape_summary(eq, n, mat.critical_stress)
+                         criterion=settings["criterion"], boundary=boundary)
+    payload = shape_summary(eq, n, mat.critical_stress, ends)
     if payload["above_critical_stress"]:
         typer.echo(f"rodbreak: note: the peak stress {eq.peak_stress:.4g} Pa is above sigma_c = "
                    f"{mat.critical_stress:.4g} Pa: a real rod would have broken before this shape",
@@ -283,6 +287,26 @@ def shape(
 
         payload["files"] = [str(p) for p in as_list(save_figure(plot_equilibrium(eq), figure))]
     emit(payload, as_json, "rodbreak shape")
+
+
+#: the ends `rodbreak shape --ends` holds: None is the default hinged rotary stages
+SHAPE_ENDS = ("hinged", "clamped", "pinned")
+
+
+def shape_boundary(ends: str, twist: float) -> tuple | None:
+    """The boundary conditions of `shape --ends` (the stage at the end is turned by --twist in statics);
+    UserError naming --ends for an unknown kind, or --twist for pinned ends, which leave the twist free."""
+    from ..boundary import Clamped, Pinned
+
+    if ends not in SHAPE_ENDS:
+        raise UserError(f"--ends must be one of {', '.join(SHAPE_ENDS)}, got {ends!r}")
+    if ends == "clamped":
+        return (Clamped("start"), Clamped("end"))
+    if ends == "pinned":
+        if twist != 0.0:
+            raise UserError(f"--twist must be 0 with --ends pinned (ball joints leave the twist free), got {twist!r} rad")
+        return (Pinned("start"), Pinned("end"))
+    return None
 
 
 def shape_elements(material, elements: int | str) -> int:
@@ -296,9 +320,9 @@ def shape_elements(material, elements: int | str) -> int:
     return resolution(material, lam).n_elements
 
 
-def shape_summary(eq, n_elements: int, critical_stress: float | None) -> dict:
+def shape_summary(eq, n_elements: int, critical_stress: float | None, ends: str = "hinged") -> dict:
     """What `rodbreak shape` reports of an equilibrium (SI, units in the keys)."""
-    return {"kappa_max_per_m": eq.kappa_max, "end_distance_m": eq.end_distance,
+    return {"ends": ends, "kappa_max_per_m": eq.kappa_max, "end_distance_m": eq.end_distance,
             "twist_rad": eq.twist, "energy_j": eq.energy, "end_force_n": eq.end_force,
             "end_torque_n_m": eq.end_torque, "peak_stress_pa": eq.peak_stress,
             "iterations": eq.iterations, "residual": eq.residual, "n_elements": n_elements,
