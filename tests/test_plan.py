@@ -11,9 +11,10 @@ import numpy as np
 import pytest
 
 import rodbreak as rb
-from rodbreak import cascade, cli, fracture, impact, kernels, protocols, release, resources, statics
+from rodbreak import cascade, cli, fracture, impact, protocols, release, resources, statics
 from rodbreak.fracture import fracture_model
 from rodbreak.resolution import resolve
+from rodbreak.solvers import driver
 
 MAT = rb.spaghetti()
 
@@ -28,7 +29,8 @@ def no_work(monkeypatch):
     for module, name in ((statics, "loaded_equilibrium"), (statics, "fracture_end_distance"),
                          (statics, "equilibrium"), (protocols, "fracture_end_distance"),
                          (protocols, "equilibrium"), (protocols, "run_cascade"), (impact, "run_cascade"),
-                         (cascade.experiments, "run_cascade"), (release, "release_cut"), (kernels, "integrate")):
+                         (cascade.experiments, "run_cascade"), (release, "release_cut"), (driver.Driver, "call"),
+                         (driver.Driver, "call_each")):
         monkeypatch.setattr(module, name, started)
     monkeypatch.setattr(release.Release, "_held_shape", started)
 
