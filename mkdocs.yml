@@ -15,6 +15,7 @@ nav:
   - Home: index.md
   - The physics: physics.md
   - The fracture model: fracture_model.md
+  - Boundary conditions in statics: statics_boundaries.md
   - Command line: cli.md
   - Python API: api.md
   - Adding a protocol: adding_a_protocol.md

@@ -77,7 +77,7 @@ def test_euler_load_clamped_free(clamped_end):
         assert eq.stable and eq.end_force == pytest.approx(factor * critical, rel=1e-8)
         points.append((L - eq.end_distance, eq.end_force))
     (g1, p1), (g2, p2) = points
-    # measured: 1.3e-4 below
+    # measured: 1.4e-4 below (4.4e-5 at 80 elements)
     assert p1 - g1 * (p2 - p1) / (g2 - g1) == pytest.approx(critical, rel=5e-4)
 
 
@@ -87,12 +87,12 @@ def test_clamped_free_below_euler_stays_straight():
     assert np.max(np.abs(eq.positions[:, 1:])) < 1e-9 * L
 
 
-@pytest.mark.parametrize("n_elements, rel_force, rel_shape", [(40, 4e-3, 4e-3), (80, 1e-3, 1e-3)])
+@pytest.mark.parametrize("n_elements, rel_force, rel_shape", [(40, 5e-3, 2e-3), (80, 1.5e-3, 6e-4)])
 def test_clamped_elastica_is_the_pinned_one_of_half_the_length(n_elements, rel_force, rel_shape):
     """At D = 0.8 L the clamped rod (clamped over l = L - h, end distance D - h) carries the end force of
     the pinned elastica of length l / 2 at end distance (D - h) / 2, deflects twice its height and turns
-    its curvature at l / 4 and 3 l / 4 (+ h / 2); measured at 40 elements: force 1.6e-3, deflection 1.5e-3,
-    inflections 2e-4 L; at 80: 4e-4, 3.7e-4, 5e-5 L."""
+    its curvature at l / 4 and 3 l / 4 (+ h / 2); measured at 40 elements: force 3.6e-3 above, deflection
+    1.1e-3 below, inflections within 8e-6 L; at 80: 8.9e-4, 4.1e-4, 9e-7 L (O(h^2))."""
     h = L / n_elements
     d = 0.8 * L
     eq = equilibrium(MAT, d, n_elements=n_elements, boundary=CLAMPED)
@@ -106,7 +106,7 @@ def test_clamped_elastica_is_the_pinned_one_of_half_the_length(n_elements, rel_f
     flips = np.flatnonzero(np.sign(turn[:-1]) != np.sign(turn[1:]))
     inflections = [s[k] - turn[k] * (s[k + 1] - s[k]) / (turn[k + 1] - turn[k]) for k in flips]
     expected = [0.5 * h + 0.25 * (L - h), 0.5 * h + 0.75 * (L - h)]
-    assert np.allclose(inflections, expected, atol=rel_shape * L)
+    assert np.allclose(inflections, expected, rtol=0.0, atol=5e-5 * L)
     pinned = equilibrium(MAT, d, n_elements=n_elements, boundary=PINNED)   # the wrong ends are far off
     assert abs(pinned.end_force / half.end_force(EI) - 1) > 0.5
 
