@@ -1,6 +1,7 @@
 """The seams of the experiment registries: a protocol defined only here, registered with
 rodbreak.register_protocol, runs through rb.run_point and `rodbreak sweep` like a built-in one, with
-its own setting parsed, checked and reported; the settings registry holds each default once.
+its own setting parsed, checked and reported; so does a stress criterion defined here, registered in
+the criteria table; the settings registry holds each default once.
 
 The protocol: the rod bent until its ends have closed by a given fraction of its length,
 compression c (its own setting, in (0, 1)), then let break as the twist protocol replays a
@@ -9,6 +10,7 @@ bit for bit, plus the compression it ran with.
 """
 
 import json
+import math
 
 import pytest
 
@@ -16,6 +18,7 @@ import rodbreak as rb
 from rodbreak import cli
 from rodbreak import experiments_registry as registry
 from rodbreak.material import ParameterError
+from rodbreak.model import criteria
 
 #: the paper's model and mesh with a short cascade: a run takes a fraction of a second
 FAST = {"fracture_model": "paper", "n_elements": 50, "duration": 2e-4, "min_fragment_length": 0.03}
@@ -171,8 +174,54 @@ def test_each_default_is_declared_once():
 
 
 # --- criteria ------------------------------------------------------------------------------
-# A registered stress criterion (fracture.CRITERIA) goes here: one defined in this file, run through
-# rb.run_point and `rodbreak sweep` with a protocol above, its outputs checked as the protocol's are.
+# A stress criterion defined only here, registered in the criteria table (rodbreak.model.criteria),
+# compiled into the loop and run through rb.run_point and `rodbreak sweep` like the paper's three.
+
+
+def whole_shear_stress_squared(kappa2, tw, E, mu, r):
+    """Eq. 2's bending with the whole torsional shear: sigma^2 = E^2 r^2 kappa^2 / 4 + mu^2 r^2 tw^2 [Pa^2]."""
+    return r * r * (0.25 * E * E * kappa2 + mu * mu * tw * tw)
+
+
+WHOLE_SHEAR = criteria.Criterion("whole_shear", whole_shear_stress_squared, 1.0, None, "shear-weighted stress σ",
+                                 "a criterion of the tests", "σ² = E² r² κ² / 4 + μ² r² θ'²")
+TWISTED = {"protocol": "twist", "end_distance": 0.18, "twist": math.radians(200.0), **FAST}
+
+
+@pytest.fixture
+def whole_shear():
+    """The test criterion, registered for one test and removed after it."""
+    criteria.register_criterion(WHOLE_SHEAR)
+    yield WHOLE_SHEAR
+    criteria.unregister_criterion(WHOLE_SHEAR.name)
+
+
+def _replayed_stress(criterion: str) -> float:
+    """sigma_c [Pa] a replay at TWISTED (200 deg: the test criterion reaches sigma_c by twist alone at 255) finds for a criterion: the peak stress of its equilibrium."""
+    from rodbreak import cascade
+
+    eq = rb.equilibrium(rb.spaghetti(), 0.18, math.radians(200.0), n_elements=50)
+    return float(cascade.joint_stresses(eq.rod, eq.boundary, eq.rod.material, criterion).max())
+
+
+def test_a_registered_criterion_runs_through_run_point_and_sweep(whole_shear, tmp_path, capsys):
+    ran = rb.run_point({**TWISTED, "criterion": "whole_shear"})
+    paper = rb.run_point({**TWISTED, "criterion": "paper"})
+    assert ran["sigma_c_pa"] == pytest.approx(_replayed_stress("whole_shear"), rel=1e-9)
+    assert paper["sigma_c_pa"] == pytest.approx(_replayed_stress("paper"), rel=1e-9)
+    assert ran["sigma_c_pa"] > 1.05 * paper["sigma_c_pa"]  # the twist counts twice as much here
+    config = tmp_path / "sweep.toml"
+    config.write_text('protocol = "twist"\n[grid]\ncriterion = ["paper", "whole_shear"]\n'
+                      '[fixed]\nend_distance = "18 cm"\ntwist = "200 deg"\nfracture_model = "paper"\n'
+                      'n_elements = 50\nduration = "0.2 ms"\nmin_fragment_length = "3 cm"\n')
+    assert cli.main(["sweep", str(config), "--out", str(tmp_path / "out"), "--workers", "1", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["errors"] == 0
+    import pandas as pd
+
+    table = pd.read_csv(tmp_path / "out" / "results.csv")
+    assert list(table["criterion"]) == ["paper", "whole_shear"]
+    assert list(table["sigma_c_pa"]) == pytest.approx([paper["sigma_c_pa"], ran["sigma_c_pa"]], rel=1e-12)
+    assert list(table["n_fragments"]) == [paper["n_fragments"], ran["n_fragments"]]
 
 
 def test_rodbreak_run_takes_its_options_from_the_settings_table():

@@ -10,7 +10,6 @@ import pytest
 import rodbreak as rb
 from rodbreak import cascade, fracture, kernels
 from rodbreak.io.hdf5 import ROD_ARRAYS
-from rodbreak.kernels.jit import inner_kernel
 from rodbreak.model import criteria
 from rodbreak.rods import RodModel, register_rod_model, rod_model, rod_models
 from rodbreak.rods.der.model import DiscreteElasticRod
@@ -77,7 +76,6 @@ def test_a_rod_model_registered_outside_the_package_runs_through_simulate_and_ca
         register_rod_model(type("Other", (DiscreteElasticRod,), {"name": "twin_of_der"})())
 
 
-@inner_kernel(inline="always")
 def max_shear_stress_squared(kappa2, tw, E, mu, r):
     """A criterion defined here: bending as Eq. 2, the whole torsional shear (sigma = mu r tw in pure
     torsion), sigma^2 = E^2 r^2 kappa^2 / 4 + mu^2 r^2 tw^2 [Pa^2]."""

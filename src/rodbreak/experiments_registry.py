@@ -17,6 +17,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, ClassVar
 
 from .material import ParameterError
+from .model.criteria import criteria_help
 
 if TYPE_CHECKING:  # pragma: no cover
     from .protocols import PointSpec
@@ -188,8 +189,7 @@ def _declare_generic() -> None:
                         "a fresh random draw", "SEED"),
         "n_elements": Setting("elements", "auto", "number of rod elements N, or auto: the smallest mesh the "
                               "cascade is converged on (the paper model: 50)", metavar="N", option="elements"),
-        "criterion": Setting("str", "paper", "stress criterion: paper (Eq. 2), von_mises (Eq. 4) or "
-                             "principal (Eq. 5)", metavar="CRITERION"),
+        "criterion": Setting("str", "paper", f"stress criterion: {criteria_help()}", metavar="CRITERION"),
         "twist": Setting("angle", 0.0, "total twist Tw imposed by the rotary stages, e.g. 270deg or 0.75turn",
                          "0 deg"),
         "end_distance": Setting("length", None, "replay: the end-to-end distance D at which the rod broke, "

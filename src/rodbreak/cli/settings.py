@@ -11,6 +11,7 @@ from typing import Optional
 
 from ..experiments_registry import SETTINGS, Setting
 from ..material import Material, preset
+from ..model.criteria import criteria_help
 from ..units import UserError, parse_integer, parse_setting
 
 try:  # Python >= 3.11
@@ -88,8 +89,8 @@ SHAPE_SETTINGS = {
     "end-distance": Setting("length", None, "end-to-end distance D (required), e.g. 18cm"),
     "elements": Setting("elements", "auto", "number of rod elements N, or auto: the cascade's "
                         "converged mesh", metavar="N"),
-    "criterion": Setting("str", "paper", "stress criterion of the reported peak stress: paper, "
-                         "von_mises or principal", metavar="CRITERION"),
+    "criterion": Setting("str", "paper", "stress criterion of the reported peak stress: "
+                         f"{criteria_help(equations=False)}", metavar="CRITERION"),
     **{k: v for k, v in MATERIAL_SETTINGS.items() if k not in ("min-fragment-length",)},
 }
 

@@ -5,8 +5,9 @@ Eq. 3, and the yield twist density of pure torsion); its axis label and its equa
 Everything that names a criterion reads this table: the compiled fracture rule (solvers.compiled
 binds each criterion's kernel to a slot of the stress dispatch, by its position here), the
 stress profiles and critical curves (fracture), the figures' labels, the command line's help.
-A criterion defined anywhere joins with register_criterion: its kernel is compiled into the
-time loop the next time one is built.
+A criterion defined anywhere joins with register_criterion: its stress function (plain Python
+that numba can compile) is compiled into the time loop the next time one is built. The table
+itself imports no numba, so that the command line's help can read it at once.
 
 The measures a criterion sees are the model's (RodModel.measures): for the rod models here the
 squared curvature of the centre line kappa^2 [1/m^2] and the twist density tw = theta' [rad/m];
@@ -36,25 +37,21 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from ..errors import ParameterError
-from ..kernels.jit import inner_kernel
 
 #: slots of the compiled stress dispatch (solvers.loop_template.stress_squared): criteria a table may hold
 MAX_CRITERIA = 8
 
 
-@inner_kernel(inline="always")
 def paper_stress_squared(kappa2, tw, E, mu, r):
     """Eq. 2 squared [Pa^2] for kappa^2 [1/m^2] and tw [rad/m]."""
     return r * r * (0.25 * (E * E * kappa2) + 0.5 * (mu * mu * tw * tw))
 
 
-@inner_kernel(inline="always")
 def von_mises_stress_squared(kappa2, tw, E, mu, r):
     """Eq. 4 squared [Pa^2] for kappa^2 [1/m^2] and tw [rad/m]."""
     return r * r * (0.25 * (E * E * kappa2) + 0.75 * (mu * mu * tw * tw))
 
 
-@inner_kernel(inline="always")
 def principal_stress_squared(kappa2, tw, E, mu, r):
     """Eq. 5 as printed, squared [Pa^2], for kappa^2 [1/m^2] and tw [rad/m]."""
     a2 = E * E * kappa2
@@ -75,8 +72,8 @@ def _principal_kappa_c(rest: float, sigma_c: float, E: float, mu: float, r: floa
 
 @dataclass(frozen=True)
 class Criterion:
-    """One stress criterion: name, compiled stress_squared(kappa2, tw, E, mu, r) [Pa^2] (an inner
-    kernel, inline="always"), the twist-only stress factor (sigma = mu r tw / yield_factor in pure
+    """One stress criterion: name, stress_squared(kappa2, tw, E, mu, r) [Pa^2] (plain Python that numba
+    compiles: solvers.compiled compiles it into the loop, inline), the twist-only stress factor (sigma = mu r tw / yield_factor in pure
     torsion), its inverse kappa_c(rest, sigma_c, E, mu, r) [1/m] where rest = sigma_c^2 minus the
     twist-only stress squared [Pa^2] (None: solved numerically with scipy), the axis label's
     quantity and description, the equation, and whether the shear strain of a shear-deformable
@@ -153,9 +150,10 @@ def criterion_name(name: str | int) -> str:
     return criterion(name).name
 
 
-def criteria_help() -> str:
-    """The criteria for a command's help: 'paper (Eq. 2), von_mises (Eq. 4) or principal (Eq. 5)'."""
-    parts = [f"{c.name} ({c.description.split(', ')[-1]})" for c in criteria()]
+def criteria_help(equations: bool = True) -> str:
+    """The criteria for a command's help: 'paper (Eq. 2), von_mises (Eq. 4) or principal (Eq. 5)'
+    (equations=False: 'paper, von_mises or principal')."""
+    parts = [f"{c.name} ({c.description.split(', ')[-1]})" if equations else c.name for c in criteria()]
     return parts[0] if len(parts) == 1 else ", ".join(parts[:-1]) + " or " + parts[-1]
 
 

@@ -36,6 +36,20 @@ def _code_digest(function) -> bytes:
     return digest(getattr(function, "py_func", function).__code__)
 
 
+#: the criteria's stress functions as compiled inner kernels, by function
+_CRITERIA_KERNELS: dict = {}
+
+
+def compiled_criterion(function):
+    """A criterion's stress function as an inner kernel (inline="always"), compiled once per
+    function (cached on disk beside its source); one compiled already passes through."""
+    if hasattr(function, "py_func"):
+        return function
+    if function not in _CRITERIA_KERNELS:
+        _CRITERIA_KERNELS[function] = inner_kernel(inline="always")(function)
+    return _CRITERIA_KERNELS[function]
+
+
 def loop_tag(model) -> str:
     """The tag of a model's loop with the current criteria table: '<model>_<12 hex digits>'."""
     digest = hashlib.sha1(model.name.encode())
@@ -68,6 +82,7 @@ def build(model) -> types.ModuleType:
         namespace[function] = (kernel if from_python else inner_kernel)(**options)(copy)
     table = criteria()
     for code in range(MAX_CRITERIA):  # (compiled on first call: every name is bound by then)
-        namespace[f"criterion_{code}"] = table[code].stress_squared if code < len(table) else namespace["no_criterion"]
+        namespace[f"criterion_{code}"] = (compiled_criterion(table[code].stress_squared) if code < len(table)
+                                          else namespace["no_criterion"])
     _BUILT[tag] = module
     return module
