@@ -19,6 +19,7 @@ nav:
   - Command line: cli.md
   - Python API: api.md
   - Adding a protocol: adding_a_protocol.md
+  - Adding a rod model: rod_models.md
   - File formats: formats.md
   - How to cite: cite.md
 
