@@ -28,7 +28,12 @@ from rodbreak import cli
 from rodbreak.boundary import Clamped, Free, Hinged, Pinned
 from rodbreak.elastica import solve_end_distance, solve_load
 from rodbreak.material import ParameterError, spaghetti
-from rodbreak.statics import (boundary_conditions, equilibrium, lowest_eigenvalue, straight_equilibrium)
+from rodbreak.statics import (
+    boundary_conditions,
+    equilibrium,
+    lowest_eigenvalue,
+    straight_equilibrium,
+)
 
 MAT = spaghetti()
 L, EI, GJ = MAT.length, MAT.bending_stiffness, MAT.twist_stiffness
@@ -201,6 +206,16 @@ def test_pinned_stages_leave_a_bent_rod_free_to_turn_about_x():
         equilibrium(MAT, 0.9 * L, n_elements=20, boundary=PINNED_STAGES)
 
 
+def test_loading_path_between_clamps_follows_the_clamped_branch():
+    from rodbreak.statics import loading_path
+
+    path = loading_path(MAT, 0.0, end_distances=np.array([0.99, 0.9, 0.8]) * L, n_elements=30, boundary=CLAMPED)
+    for eq in path.equilibria:
+        fresh = equilibrium(MAT, eq.end_distance, n_elements=30, boundary=CLAMPED)
+        assert eq.stable and eq.end_force == pytest.approx(fresh.end_force, rel=1e-7)
+        assert np.allclose(eq.positions[[1, -2]], [[L / 30, 0, 0], [eq.end_distance - L / 30, 0, 0]], atol=1e-15)
+
+
 def test_default_boundary_is_the_hinged_stages_bitwise():
     tw = 2.0
     default = equilibrium(MAT, 0.8 * L, tw, n_elements=30)
@@ -271,7 +286,7 @@ def test_shape_ends(shape_cli):
 @pytest.mark.parametrize("args, fragment", [(("--ends", "glued"), "--ends must be one of hinged, clamped, pinned"),
                                             (("--ends", "pinned", "--twist", "90deg"), "--twist must be 0")])
 def test_shape_ends_refused(shape_cli, args, fragment):
-    code, out, err = shape_cli("--end-distance", "18cm", "--elements", "20", *args)
+    code, _, err = shape_cli("--end-distance", "18cm", "--elements", "20", *args)
     lines = err.strip().splitlines()
     assert code == 2 and len(lines) == 1 and "Traceback" not in err
     assert lines[0].startswith("rodbreak: error: ") and fragment in lines[0], lines

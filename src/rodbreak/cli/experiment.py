@@ -304,7 +304,8 @@ def shape_boundary(ends: str, twist: float) -> tuple | None:
         return (Clamped("start"), Clamped("end"))
     if ends == "pinned":
         if twist != 0.0:
-            raise UserError(f"--twist must be 0 with --ends pinned (ball joints leave the twist free), got {twist!r} rad")
+            raise UserError(f"--twist must be 0 with --ends pinned (ball joints leave the twist free), "
+                            f"got {twist!r} rad")
         return (Pinned("start"), Pinned("end"))
     return None
 

@@ -404,8 +404,8 @@ def relaxed(eq: Equilibrium, displacement: np.ndarray, tol: float = DEFAULT_TOL,
 def end_distance_derivative(eq: Equilibrium) -> tuple[np.ndarray, np.ndarray]:
     """Derivatives along the equilibrium branch: d positions / dD (M, 3) [m/m] and d twist / dD (M-1,) [rad/m].
 
-    From the Hessian: H_ff dq_f = -H_f,x_end with the end vertex (and a clamp's neighbour) moved by dD (exact to first order;
-    the twist angles against frames carried by time-parallel transport).
+    From the Hessian: H_ff dq_f = -H_f,x_end with the end vertex (and a clamp's neighbour) moved by dD
+    (exact to first order; the twist angles against frames carried by time-parallel transport).
     """
     problem = _Problem.build(eq.rod, eq.boundary, eq.end_load)
     state = _State.of_rod(eq.rod)

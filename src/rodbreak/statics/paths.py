@@ -45,7 +45,8 @@ KEPT_LADDERS = 8
 
 
 def _solve_options(criterion: str, boundary=None) -> dict:
-    """The Newton settings and boundary conditions (None: the hinged stages) every step of a loading path is solved with."""
+    """The Newton settings and boundary conditions (None: the hinged stages) every step of a loading
+    path is solved with."""
     return dict(tol=DEFAULT_TOL, max_iter=DEFAULT_MAX_ITER, criterion=criterion, boundary=boundary)
 
 
@@ -122,8 +123,10 @@ def loaded_equilibrium(material: Material, end_distance: float, twist: float = 0
 
 def critical_curvature_at(material: Material, end_distance: float, twist: float = 0.0,
                           n_elements: int | None = None, boundary=None) -> float:
-    """kappa_max [1/m] of the loaded equilibrium at end distance D [m] and twist Tw [rad] (maps a measured D at fracture to kappa_c)."""
-    return loaded_equilibrium(material, end_distance, twist, n_elements=n_elements, boundary=boundary).kappa_max
+    """kappa_max [1/m] of the loaded equilibrium at end distance D [m] and twist Tw [rad] (maps a measured D at
+    fracture to kappa_c)."""
+    return loaded_equilibrium(material, end_distance, twist, n_elements=n_elements,
+                              boundary=boundary).kappa_max
 
 
 @dataclass

@@ -13,7 +13,7 @@ from .. import fracture, kernels
 from ..boundary import Assembled, Hinged, assemble, end_vertices
 from ..hessian import BANDWIDTH, assemble_hessian, eliminate_dofs, interleave, n_dofs
 from ..material import Material, ParameterError
-from ..rod import Rod, unit
+from ..rod import Rod
 
 
 DEFAULT_ELEMENTS = 50
