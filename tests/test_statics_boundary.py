@@ -216,6 +216,15 @@ def test_loading_path_between_clamps_follows_the_clamped_branch():
         assert np.allclose(eq.positions[[1, -2]], [[L / 30, 0, 0], [eq.end_distance - L / 30, 0, 0]], atol=1e-15)
 
 
+def test_straight_then_bent_between_clamps():
+    """The straight rod holds no coordinate against the turn about x, the bent one must (one problem each)."""
+    straight = straight_equilibrium(MAT, 0.99 * L, 1.0, n_elements=20, boundary=CLAMPED)
+    assert np.max(np.abs(straight.positions[:, 1:])) == 0.0 and not straight.stable
+    bent = equilibrium(MAT, 0.99 * L, 1.0, n_elements=20, boundary=CLAMPED)
+    assert bent.stable and np.max(np.abs(bent.positions[:, 1:])) > 0.01 * L
+    assert lowest_eigenvalue(bent) > 1e-3       # no free turn about x left in its Hessian
+
+
 def test_default_boundary_is_the_hinged_stages_bitwise():
     tw = 2.0
     default = equilibrium(MAT, 0.8 * L, tw, n_elements=30)
@@ -290,3 +299,17 @@ def test_shape_ends_refused(shape_cli, args, fragment):
     lines = err.strip().splitlines()
     assert code == 2 and len(lines) == 1 and "Traceback" not in err
     assert lines[0].startswith("rodbreak: error: ") and fragment in lines[0], lines
+
+
+@pytest.mark.slow
+def test_refinement_halves_the_mesh_quarters_the_errors():
+    """O(h^2) from 40 to 80 elements for the clamped Euler load (over L - h) and both Greenhill moments."""
+    def errors(n: int) -> list[float]:
+        clamped = buckling_load(CLAMPED, n) / (4 * math.pi ** 2 * EI / (L - L / n) ** 2) - 1
+        twisted, _ = critical_twist_moment(CLAMPED, n, L, (8.5 * EI / L, 9.8 * EI / L))
+        greenhill = twisted * (L - L / n) / EI / (2 * brentq(lambda v: math.tan(v) - v, 4.0, 4.6)) - 1
+        pinned, compression = critical_twist_moment(PINNED_STAGES, n, L, (5.8 * EI / L, 6.9 * EI / L))
+        return [clamped, greenhill, pinned / greenhill_pinned(compression, L) - 1]
+
+    for coarse, fine in zip(errors(40), errors(80)):
+        assert 3.5 < coarse / fine < 4.6, (coarse, fine)

@@ -163,6 +163,14 @@ def _gauge_dofs(rod: Rod, fixed: np.ndarray, bc: Assembled) -> np.ndarray:
     return np.array(held, dtype=np.int64)
 
 
+def _gauge_key(rod: Rod) -> tuple[int, bool]:
+    """What _gauge_dofs reads of the shape, for the problem cache: the flat index of the coordinate the
+    rotation about x moves most, and whether the shape is off the axis at all."""
+    turn = np.abs(np.cross((1.0, 0.0, 0.0), rod.positions))
+    index = int(np.argmax(turn))
+    return index, bool(turn.flat[index] > 1e-9 * rod.material.length)
+
+
 def _check_rigid_modes(rod: Rod, fixed: np.ndarray, bc: Assembled) -> None:
     """ParameterError naming boundary unless the held DOFs (K,) and the stages (which hold the twist
     angle of their edge) stop every rigid-body motion of the rod's shape (_rigid_motions) to first order."""
@@ -254,7 +262,8 @@ class _Problem:
         """The problem for a rod (its material, rest lengths) under the given boundary conditions
         (held DOFs from their constraints, stages from their stages) and dead end load [N];
         the last few are kept (a loading path solves dozens of equilibria of one problem)."""
-        key = (rod.material, tuple(boundary), rod.rest_lengths.tobytes(), rod.link_on.tobytes())
+        key = (rod.material, tuple(boundary), rod.rest_lengths.tobytes(), rod.link_on.tobytes(),
+               _gauge_key(rod))
         if end_load is not None:
             key += (float(end_load),)
         problem = _BUILT.get(key)
