@@ -253,9 +253,7 @@ def shape(
     twist_damping: Optional[str] = option(SHAPE_SETTINGS, "twist-damping"),
     critical_stress: Optional[str] = option(SHAPE_SETTINGS, "critical-stress"),
     criterion: Optional[str] = option(SHAPE_SETTINGS, "criterion"),
-    ends: str = Opt("hinged", "--ends", metavar="KIND", help=help_text(
-        "how the ends are held: hinged (the experiments' rotary stages), clamped (end edges held, twist "
-        "gripped) or pinned (ball joints: tangent and twist free, --twist 0)", "hinged")),
+    ends: Optional[str] = option(SHAPE_SETTINGS, "ends"),
     figure: Optional[Path] = Opt(None, metavar="FILE", help=help_text(
         "write a figure of the shape to FILE: .png, .pdf or .svg by its suffix (no suffix: both .png and .pdf)")),
     as_json: bool = Opt(False, "--json", metavar="", help=help_text(JSON_HELP)),
@@ -266,10 +264,11 @@ def shape(
     settings = resolve(SHAPE_SETTINGS, dict(
         end_distance=end_distance, twist=twist, elements=elements, material=material, length=length,
         radius=radius, density=density, youngs_modulus=youngs_modulus, poisson_ratio=poisson_ratio,
-        twist_damping=twist_damping, critical_stress=critical_stress, criterion=criterion),
+        twist_damping=twist_damping, critical_stress=critical_stress, criterion=criterion, ends=ends),
         load_config(config))
     if settings["end-distance"] is None:
         raise UserError("--end-distance is required (e.g. '18cm')")
+    ends = settings["ends"]
     boundary = shape_boundary(ends, settings["twist"])
     mat = material_from(settings)
     n = shape_elements(mat, settings["elements"])

@@ -91,6 +91,9 @@ SHAPE_SETTINGS = {
                         "converged mesh", metavar="N"),
     "criterion": Setting("str", "paper", "stress criterion of the reported peak stress: "
                          f"{criteria_help(equations=False)}", metavar="CRITERION"),
+    "ends": Setting("str", "hinged", "how the ends are held: hinged (the experiments' rotary stages), clamped "
+                    "(end edges held, twist gripped) or pinned (ball joints: tangent and twist free, --twist 0)",
+                    metavar="KIND"),
     **{k: v for k, v in MATERIAL_SETTINGS.items() if k not in ("min-fragment-length",)},
 }
 
