@@ -216,6 +216,22 @@ def test_loading_path_between_clamps_follows_the_clamped_branch():
         assert np.allclose(eq.positions[[1, -2]], [[L / 30, 0, 0], [eq.end_distance - L / 30, 0, 0]], atol=1e-15)
 
 
+def test_a_clamped_path_that_loses_its_planar_branch_snaps_under_the_clamps():
+    """Between clamps the planar branch loses stability near D = 0.45 L (30 elements); the snap that
+    follows runs under the same clamps (dynamics and the polishing Newton alike) to a stable state
+    out of the plane, the clamped end edges still along x."""
+    from rodbreak.statics import loading_path
+
+    path = loading_path(MAT, 0.0, end_distances=np.linspace(0.9, 0.3, 13) * L, n_elements=30, boundary=CLAMPED)
+    snapped = [eq for eq in path.equilibria if getattr(eq, "snapped", False)]
+    assert len(snapped) == 1 and 0.4 * L < snapped[0].end_distance < 0.5 * L
+    for eq in path.equilibria:
+        assert eq.stable and lowest_eigenvalue(eq) > 0.0
+        out_of_plane = float(np.max(np.abs(eq.positions[:, 2])))
+        assert (out_of_plane > 0.02 * L) == (eq.end_distance < 0.475 * L), eq.end_distance
+        assert np.allclose(eq.positions[[1, -2]], [[L / 30, 0, 0], [eq.end_distance - L / 30, 0, 0]], atol=1e-12)
+
+
 def test_straight_then_bent_between_clamps():
     """The straight rod holds no coordinate against the turn about x, the bent one must (one problem each)."""
     straight = straight_equilibrium(MAT, 0.99 * L, 1.0, n_elements=20, boundary=CLAMPED)

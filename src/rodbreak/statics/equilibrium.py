@@ -337,14 +337,15 @@ def equilibrium(material: Material, end_distance: float, twist: float = 0.0,
 
         try:   # Newton lost its way from the saddle: follow the snap as loading_path does
             return _snap(material, twist, end_distance, saddle,
-                         dict(tol=tol, max_iter=int(max_iter), criterion=criterion))
+                         dict(tol=tol, max_iter=int(max_iter), criterion=criterion), conditions)
         except StaticsError:
             raise error from None
 
 
 def _snaps(conditions: tuple | None, twist: float, end_load: float | None) -> bool:
-    """Whether a lost branch can be followed by _snap (it holds the default hinged stages at Tw [rad])."""
-    return end_load is None and (conditions is None or conditions == boundary_conditions(twist))
+    """Whether a lost branch can be followed by _snap: under any ends held in place (a dead end load
+    is not: its snap has no end distance to settle at)."""
+    return end_load is None
 
 
 def _solve(rod: Rod, end_distance: float, twist: float, tol: float, max_iter: int, criterion: str,

@@ -308,8 +308,7 @@ def _next_step(material: Material, twist: float, steps: list, end_distance: floa
                solve: dict) -> Equilibrium:
     """The path's equilibrium at end_distance [m] after its last step: Newton from the continuation
     predictor (at most CONTINUATION_MAX_ITER iterations, no restarts); where that fails or ends on
-    an unstable equilibrium, the branch is lost and the rod snaps (_snap; for the hinged stages
-    only: between other ends a lost branch raises StaticsError)."""
+    an unstable equilibrium, the branch is lost and the rod snaps (_snap, under the same ends)."""
     boundary = solve.get("boundary")
     conditions = None if boundary is None else statics_boundary(boundary, twist)
     start = _rod_from_initial(material, end_distance, twist, _predictor(steps, end_distance), conditions)
@@ -320,13 +319,10 @@ def _next_step(material: Material, twist: float, steps: list, end_distance: floa
     except StaticsError:
         if not _snaps(conditions, twist, None):
             raise
-        return _snap(material, twist, end_distance, start, solve)   # start: where Newton got to
+        return _snap(material, twist, end_distance, start, solve, conditions)   # start: where Newton got to
     if eq.stable:
         return eq
-    if not _snaps(conditions, twist, None):
-        raise StaticsError(f"the loading path lost its branch at end_distance = {end_distance:g} m; the snap "
-                           "that follows is followed for the hinged stages only (boundary=None)")
-    return _snap(material, twist, end_distance, eq.rod, solve)
+    return _snap(material, twist, end_distance, eq.rod, solve, conditions)
 
 
 @dataclass(frozen=True)

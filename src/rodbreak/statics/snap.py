@@ -74,11 +74,13 @@ def _symmetric_product(upper: np.ndarray, vector: np.ndarray) -> np.ndarray:
     return out
 
 
-def _snap(material: Material, twist: float, end_distance: float, rod: Rod, solve: dict) -> Equilibrium:
+def _snap(material: Material, twist: float, end_distance: float, rod: Rod, solve: dict,
+          conditions: tuple | None = None) -> Equilibrium:
     """The stable state the rod snaps to at end_distance [m] from where its branch was lost (rod:
     the unstable equilibrium the branch continues into, or the state Newton reached), as a slow
     experiment finds it. Kicked along the unstable mode (_kick), the rod moves under its own
-    dynamics with the hinged stages at Tw until the kinetic energy has passed its peak; from then
+    dynamics with its ends held as in statics (conditions: statics_boundary's; None: the hinged
+    stages at Tw) until the kinetic energy has passed its peak; from then
     on an artificial viscous damping of SNAP_DAMPING times the lowest bending frequency omega_1
     is added; once the kinetic energy is below SNAP_KINETIC of its peak, Newton polishes the state
     (no restarts), accepted where it converges to a stable equilibrium. The dynamics is
@@ -86,7 +88,7 @@ def _snap(material: Material, twist: float, end_distance: float, rod: Rod, solve
     SNAP_EXPLICIT_ELEMENTS elements; on finer meshes, where the explicit step (~h^2) would make a
     snap cost hours, the same equations of motion integrated implicitly (_implicit_motion).
     StaticsError if no stable state is found within SNAP_PERIODS periods 2 pi / omega_1."""
-    boundary = boundary_conditions(twist)
+    boundary = boundary_conditions(twist) if conditions is None else conditions
     problem = _Problem.build(rod, boundary)
     rod = rod.copy()
     rod.velocities[:] = 0.0
@@ -103,7 +105,7 @@ def _snap(material: Material, twist: float, end_distance: float, rod: Rod, solve
         trial.twist_rate[:] = 0.0
         try:
             eq = _solve(trial, end_distance, twist, solve["tol"], SNAP_POLISH_ITER,
-                        solve["criterion"], escapes=0)
+                        solve["criterion"], escapes=0, conditions=conditions)
         except StaticsError:
             continue
         if eq.stable:
