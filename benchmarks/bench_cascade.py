@@ -42,9 +42,9 @@ def median_time(fn, repeats: int) -> float:
 def predict_point(material, twist: float, model: dict, repeats: int) -> tuple[float, float]:
     """(median wall time [s] of a whole predict point, that over its own cascade's)."""
     import rodbreak as rb
-    from rodbreak.cascade import run_cascade
-    from rodbreak.resolution import resolve
-    from rodbreak.statics import fracture_end_distance
+    from rodbreak.solvers.cascade import run_cascade
+    from rodbreak.rods.der.resolution import resolve
+    from rodbreak.solvers.statics import fracture_end_distance
 
     res = resolve(material, 0.036, model.get("n_elements", "auto"), None, model.get("fracture_model"))
     _, eq = fracture_end_distance(material, None, twist, n_elements=res.n_elements)
@@ -60,9 +60,9 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=9)
     args = parser.parse_args()
     import rodbreak as rb
-    from rodbreak.cascade import run_cascade
-    from rodbreak.resolution import resolve
-    from rodbreak.statics import equilibrium, loaded_equilibrium
+    from rodbreak.solvers.cascade import run_cascade
+    from rodbreak.rods.der.resolution import resolve
+    from rodbreak.solvers.statics import equilibrium, loaded_equilibrium
 
     material = rb.spaghetti()
     auto = resolve(material, 0.036)

@@ -26,7 +26,7 @@ def main() -> None:
     parser.add_argument("--min-fragment-length", type=float, default=0.002, help="lambda [m]")
     args = parser.parse_args()
     import rodbreak as rb
-    from rodbreak.impact import Impact, impact_summary
+    from rodbreak.experiments.impact import Impact, impact_summary
 
     mat = rb.spaghetti()
     Impact(mat, args.speed, duration=1e-5, n_elements=50).run()  # compile / load the cache (a crack opens in 3 us)

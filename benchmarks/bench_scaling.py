@@ -31,8 +31,8 @@ MESHES = (50, 100, 200, 400, 800)
 def step_cost(n_elements: int, repeats: int) -> tuple[float, float]:
     """(median wall time of one step [us], dt [s]) for the rod of n_elements."""
     import rodbreak as rb
-    from rodbreak.fracture import fracture_model
-    from rodbreak.resolution import auto_time_step
+    from rodbreak.model.fracture import fracture_model
+    from rodbreak.rods.der.resolution import auto_time_step
 
     rod, boundary = bent_twisted_rod(n_elements)
     dt = auto_time_step(rod.material, n_elements, fracture_model(None))
@@ -49,7 +49,7 @@ def step_cost(n_elements: int, repeats: int) -> tuple[float, float]:
 def point_cost(n_elements: int, repeats: int) -> float:
     """Median wall time [s] of one replay point at n_elements."""
     import rodbreak as rb
-    from rodbreak.resolution import ResolutionWarning
+    from rodbreak.rods.der.resolution import ResolutionWarning
 
     mat = rb.spaghetti()
 

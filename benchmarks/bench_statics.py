@@ -19,7 +19,7 @@ import time  # noqa: E402
 import numpy as np  # noqa: E402
 
 import rodbreak as rb  # noqa: E402
-from rodbreak import statics  # noqa: E402
+from rodbreak.solvers import statics  # noqa: E402
 
 END_DISTANCE = 0.18       # m
 NEARBY = 0.181            # m, the shape each timed equilibrium starts from

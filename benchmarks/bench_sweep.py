@@ -23,7 +23,7 @@ import numpy as np  # noqa: E402
 
 def phase_diagram_points(size: int, model: str = "dynamic") -> list[dict]:
     """size x size grid of (twist 0..360 deg, end distance 16..23.5 cm) replay points, lambda = 3 cm."""
-    from rodbreak.sweep import grid_points
+    from rodbreak.studies.sweep import grid_points
 
     extra = {"n_elements": [50]} if model == "paper" else {}
     return grid_points(protocol=["twist"], twist=list(np.radians(np.linspace(0.0, 360.0, size))),
@@ -38,12 +38,12 @@ def main() -> None:
     parser.add_argument("--size", type=int, default=20)
     parser.add_argument("--model", choices=("dynamic", "paper"), default="dynamic")
     args = parser.parse_args()
-    from rodbreak.sweep import run_sweep
+    from rodbreak.studies.sweep import run_sweep
 
     points = phase_diagram_points(args.size, args.model)
     with tempfile.TemporaryDirectory() as out:
         t0 = time.perf_counter()
-        table = run_sweep("rodbreak.protocols:run_point", points, out, workers=args.workers,
+        table = run_sweep("rodbreak.experiments.protocols:run_point", points, out, workers=args.workers,
                           progress=False)
         wall = time.perf_counter() - t0
     ok = table["status"] == "ok"

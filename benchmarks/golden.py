@@ -58,8 +58,8 @@ def cascade_case(result) -> dict:
 def cases() -> dict:
     """The golden cases: name -> flat dict of numbers."""
     import rodbreak as rb
-    from rodbreak import calibrate as cal
-    from rodbreak.statics import equilibrium, fracture_end_distance, loading_path
+    from rodbreak.studies import calibrate as cal
+    from rodbreak.solvers.statics import equilibrium, fracture_end_distance, loading_path
 
     mat = rb.spaghetti()
     out = {}

@@ -40,8 +40,8 @@ def main() -> None:
     import numpy as np
 
     import rodbreak as rb
-    from rodbreak.fracture import FractureModel
-    from rodbreak.impact import Impact, measured_buckling_wavelength
+    from rodbreak.model.fracture import FractureModel
+    from rodbreak.experiments.impact import Impact, measured_buckling_wavelength
 
     mat = rb.spaghetti()
     model = FractureModel("dynamic", incubation_time=None if args.incubation_time is None else args.incubation_time * 1e-6)

@@ -44,9 +44,9 @@ def converge_json(options: tuple[str, ...]) -> dict:
 
 def auto_elements_of(model: str, min_fragment_length: float) -> int:
     """The mesh `--elements auto` picks for spaghetti at lambda [m] with the named fracture model."""
-    from rodbreak.fracture import fracture_model
-    from rodbreak.material import preset
-    from rodbreak.resolution import auto_elements
+    from rodbreak.model.fracture import fracture_model
+    from rodbreak.model.material import preset
+    from rodbreak.rods.der.resolution import auto_elements
 
     return int(auto_elements(preset("spaghetti"), min_fragment_length, fracture_model(model)))
 

@@ -5,7 +5,7 @@
 
 from pathlib import Path
 
-from rodbreak import calibrate as cal
+from rodbreak.studies import calibrate as cal
 
 data = Path(__file__).parent / "data"
 radius = cal.radius_from_csv(data / "calipers.csv")

@@ -31,9 +31,9 @@ import numpy as np
 import pandas as pd
 
 import rodbreak as rb
-from rodbreak import theory
-from rodbreak.movie import render_frames
-from rodbreak.plots import plot_cascade_snapshots, plot_phase_diagram
+from rodbreak.model import theory
+from rodbreak.output.movie import render_frames
+from rodbreak.output.plots import plot_cascade_snapshots, plot_phase_diagram
 
 material = rb.spaghetti()  # the paper's constants
 print(f"{material.name}: L = {material.length * 100:g} cm, r = {material.radius * 1e3:g} mm, "
@@ -93,7 +93,7 @@ phase
 # %% [markdown]
 # ## A movie frame
 #
-# `rodbreak.movie.write_movie(result, "cascade.mp4")` writes the whole cascade (MP4 or GIF);
+# `rodbreak.output.movie.write_movie(result, "cascade.mp4")` writes the whole cascade (MP4 or GIF);
 # `render_frames` gives its frames as RGB arrays. Here the frame just after the second crack.
 
 # %%

@@ -7,8 +7,9 @@ import pandas as pd
 import pytest
 
 import rodbreak as rb
-from rodbreak import analysis, theory
-from rodbreak.material import ParameterError
+from rodbreak.studies import analysis
+from rodbreak.model import theory
+from rodbreak.model.material import ParameterError
 
 
 @pytest.fixture

@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from rodbreak import theory
+from rodbreak.model import theory
 import rodbreak as rb
 
 
@@ -99,7 +99,7 @@ def test_impact_sweep_fits_the_fragment_length_exponent_and_resumes(rodbreak, tm
 
 
 def test_weibull_strength_in_a_sweep_point():
-    from rodbreak.protocols import run_point
+    from rodbreak.experiments.protocols import run_point
 
     point = {"protocol": "twist", "end_distance": 0.18, "min_fragment_length": 0.03,
              "fracture_model": "paper", "n_elements": 50, "weibull_modulus": 5.0}

@@ -1,4 +1,4 @@
-"""Calibration from bench measurements (rodbreak.calibrate): round trips on synthetic data, Monte Carlo
+"""Calibration from bench measurements (rodbreak.studies.calibrate): round trips on synthetic data, Monte Carlo
 and finite-difference checks of the propagated uncertainties, the decay fit, CSV unit parsing and the
 trials import against the closed-form elastica."""
 
@@ -12,9 +12,9 @@ from scipy.optimize import brentq
 from scipy.special import ellipe, ellipk
 
 import rodbreak as rb
-from rodbreak import calibrate as cal
-from rodbreak import statics
-from rodbreak.material import ParameterError
+from rodbreak.studies import calibrate as cal
+from rodbreak.solvers import statics
+from rodbreak.model.material import ParameterError
 
 E, MU, R, RHO, G = 3.8e9, 1.46e9, 0.7e-3, 1500.0, 9.80665      # G: standard gravity [m/s^2]
 I = math.pi * R ** 4 / 4

@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 
 import rodbreak as rb
-from rodbreak import cascade
-from rodbreak.dynamics import elastic_state
-from rodbreak.resolution import ResolutionWarning
-from rodbreak.statics import equilibrium
+from rodbreak.solvers import cascade
+from rodbreak.solvers.dynamics import elastic_state
+from rodbreak.rods.der.resolution import ResolutionWarning
+from rodbreak.solvers.statics import equilibrium
 
 MAT = rb.spaghetti()
 LAM = 0.036

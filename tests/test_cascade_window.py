@@ -13,13 +13,13 @@ import numpy as np
 import pytest
 
 import rodbreak as rb
-from rodbreak.cascade.run import counted_pieces, window_events
-from rodbreak.cascade.result import FractureEvent
+from rodbreak.solvers.cascade.run import counted_pieces, window_events
+from rodbreak.solvers.cascade.result import FractureEvent
 from rodbreak.cli.entry import main
-from rodbreak.impact import Impact, impact_summary
-from rodbreak import protocols
-from rodbreak.protocols import LEAD_PERIODS, Quench, run_point
-from rodbreak.resources import CASCADE_WINDOW
+from rodbreak.experiments.impact import Impact, impact_summary
+from rodbreak.experiments import protocols
+from rodbreak.experiments.protocols import LEAD_PERIODS, Quench, run_point
+from rodbreak.solvers.resources import CASCADE_WINDOW
 
 MAT = rb.spaghetti()
 PAPER = dict(fracture_model="paper", n_elements=50)
@@ -64,7 +64,7 @@ def test_the_twist_protocol_counts_what_it_counted_before():
 
 
 def test_a_twist_run_that_goes_on_reports_its_late_cracks_apart(tmp_path):
-    from rodbreak import io
+    from rodbreak.output import io
 
     kwargs = dict(min_fragment_length=0.036, freeze_fragments=False, **PAPER)
     stopped = rb.replay(MAT, 0.18, 0.0, **kwargs)

@@ -118,7 +118,7 @@ def test_run_predict_with_config_and_outputs(run_json, tmp_path):
     assert summary["mode"] == "predict"
     names = {Path(f).name for f in summary["files"]}
     assert {"summary.json", "trajectory.h5", "cascade.vtkhdf", "cascade.mp4", "cascade.gif"} <= names
-    from rodbreak import io
+    from rodbreak.output import io
 
     trajectory = io.load_trajectory(out / "trajectory.h5")
     assert trajectory.n_fragments == 2 and trajectory.positions.shape[0] == len(trajectory.times)
@@ -132,7 +132,7 @@ def test_shape_json_and_figure(run_json, tmp_path):
     shape = run_json("shape", "--end-distance", "18cm", "--twist", "0deg", "--figure", tmp_path / "shape.png")
     for key in ("kappa_max_per_m", "end_distance_m", "twist_rad", "energy_j", "end_force_n"):
         assert key in shape
-    from rodbreak.elastica import solve_end_distance
+    from rodbreak.solvers.planar_elastica import solve_end_distance
 
     elastica = solve_end_distance(0.18, 0.24)
     # the README: kappa_max within 0.04 % of the closed-form elastica at 50 elements (2.2e-4

@@ -173,7 +173,7 @@ def test_json_leaves_stderr_to_notes_warnings_and_errors(rodbreak, no_delay):
 
 
 def test_run_reports_cascade_time_where_the_loop_reports_it(rodbreak, no_delay, monkeypatch):
-    from rodbreak.cascade import experiments
+    from rodbreak.solvers.cascade import experiments
 
     cascade = experiments.run_cascade
 
@@ -250,7 +250,7 @@ def test_terminal_bars_carry_the_stage_names():
 
 
 def test_sweep_watch_reads_a_sweep_folder(tmp_path):
-    from rodbreak.sweep import store
+    from rodbreak.studies.sweep import store
 
     folder = tmp_path / "paper_model" / "quench" / "sweep"
     (folder / store.RESULTS_DIR).mkdir(parents=True)

@@ -13,7 +13,7 @@ import pandas as pd
 import pytest
 
 import rodbreak as rb
-from rodbreak import release as rel
+from rodbreak.experiments import release as rel
 from rodbreak.cli.convergence import LEVEL_COLUMNS, level_cells
 
 from test_cli import rodbreak  # noqa: F401  (the fixture: rodbreak in this process)
@@ -34,15 +34,15 @@ def refused(ran, *names: str) -> str:
 @pytest.fixture(scope="module", autouse=True)
 def imported():
     """The modules the commands import on first use, imported once so that a refusal's time is its own."""
-    import rodbreak.calibrate  # noqa: F401
-    import rodbreak.cascade  # noqa: F401
+    import rodbreak.studies.calibrate  # noqa: F401
+    import rodbreak.solvers.cascade  # noqa: F401
     import rodbreak.cli.entry  # noqa: F401
-    import rodbreak.convergence  # noqa: F401
-    import rodbreak.impact  # noqa: F401
-    import rodbreak.plots  # noqa: F401
-    import rodbreak.release  # noqa: F401
-    import rodbreak.statics  # noqa: F401
-    import rodbreak.sweep  # noqa: F401
+    import rodbreak.experiments.convergence  # noqa: F401
+    import rodbreak.experiments.impact  # noqa: F401
+    import rodbreak.output.plots  # noqa: F401
+    import rodbreak.experiments.release  # noqa: F401
+    import rodbreak.solvers.statics  # noqa: F401
+    import rodbreak.studies.sweep  # noqa: F401
 
 
 def quick(rodbreak, *args):
@@ -56,16 +56,16 @@ def quick(rodbreak, *args):
 @pytest.fixture
 def no_work(monkeypatch):
     """The functions that start a release, an impact, a sweep or a Weibull fit fail the test if called."""
-    import rodbreak.impact
-    import rodbreak.release
-    import rodbreak.strength
-    import rodbreak.sweep
+    import rodbreak.experiments.impact
+    import rodbreak.experiments.release
+    import rodbreak.model.strength
+    import rodbreak.studies.sweep
 
     def started(*args, **kwargs):
         raise AssertionError("the work started before the refusal")
 
-    for owner, name in ((rodbreak.release.Release, "run"), (rodbreak.impact.Impact, "run"),
-                        (rodbreak.sweep, "run_sweep"), (rodbreak.strength, "fit_weibull")):
+    for owner, name in ((rodbreak.experiments.release.Release, "run"), (rodbreak.experiments.impact.Impact, "run"),
+                        (rodbreak.studies.sweep, "run_sweep"), (rodbreak.model.strength, "fit_weibull")):
         monkeypatch.setattr(owner, name, started)
 
 
@@ -95,7 +95,7 @@ def test_the_held_peak_note_only_where_the_rod_is_not_freed_at_its_peak():
 
 
 def test_the_similarity_check_passes_a_uniform_arc_and_the_elastica_middle_only():
-    from rodbreak.statics import loaded_equilibrium
+    from rodbreak.solvers.statics import loaded_equilibrium
 
     mat = rb.spaghetti()
     arc = rel.arc(mat, 10.0, 100)
@@ -142,9 +142,9 @@ def test_release_options_are_refused_in_one_line_naming_them(rodbreak, no_work, 
 # --- impact ---------------------------------------------------------------------------------
 
 def test_impact_on_a_coarse_mesh_warns_as_run_does(rodbreak):
-    from rodbreak.fracture import fracture_model
-    from rodbreak.impact import impact_resolution
-    from rodbreak.resolution import ResolutionWarning
+    from rodbreak.model.fracture import fracture_model
+    from rodbreak.experiments.impact import impact_resolution
+    from rodbreak.rods.der.resolution import ResolutionWarning
 
     mat = rb.spaghetti()
     with pytest.warns(ResolutionWarning, match=r"n_elements=50 under-resolves the impact: converged outcomes "
@@ -189,8 +189,8 @@ def test_impact_options_are_refused_before_any_run(rodbreak, no_work, tmp_path, 
 
 
 def test_an_impact_sweep_with_too_few_breaking_speeds_names_them_and_keeps_the_runs(tmp_path):
-    from rodbreak.cli.beyond import _fragment_length_fit
-    from rodbreak.units import UserError
+    from rodbreak.cli.release_impact import _fragment_length_fit
+    from rodbreak.model.units import UserError
 
     table = pd.DataFrame({"speed_m_s": [1.0, 2.0, 30.0, 40.0], "n_fragments": [1, 1, 5, 7],
                           "mean_fragment_length_m": [0.24, 0.24, 0.05, 0.03]})
@@ -248,12 +248,12 @@ def test_strengths_that_cannot_give_a_weibull_fit_are_refused(rodbreak, tmp_path
 @pytest.fixture
 def no_statics(monkeypatch):
     """The statics of a trial fails the test if it starts."""
-    import rodbreak.calibrate.trials
+    import rodbreak.studies.calibrate.trials
 
     def started(*args, **kwargs):
         raise AssertionError("a trial's statics started before the refusal")
 
-    monkeypatch.setattr(rodbreak.calibrate.trials, "loaded_equilibrium", started)
+    monkeypatch.setattr(rodbreak.studies.calibrate.trials, "loaded_equilibrium", started)
 
 
 @pytest.mark.parametrize("fragments, shown", [("1e20", "1e+20"), ("2.5", "2.5"), ("0", "0"), ("-3", "-3")])
@@ -296,7 +296,7 @@ def test_bad_end_conditions_are_named(rodbreak, tmp_path):
 @pytest.fixture
 def no_meshes(monkeypatch):
     """converge's ladder fails the test if it starts."""
-    from rodbreak import convergence
+    from rodbreak.experiments import convergence
 
     def started(*args, **kwargs):
         raise AssertionError("the meshes ran before the refusal")

@@ -1,4 +1,4 @@
-"""Tests of the stress criteria and critical curves (rodbreak.fracture, section 1)."""
+"""Tests of the stress criteria and critical curves (rodbreak.model.fracture, section 1)."""
 
 import math
 
@@ -7,10 +7,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from rodbreak.fracture import (CRITERIA, critical_curvature, criterion_code, criterion_name,
-                               stress_by_code, stress_paper, stress_principal, stress_profile,
-                               stress_von_mises, yield_twist_density)
-from rodbreak.material import Material, ParameterError, spaghetti
+from rodbreak.model.fracture import (CRITERIA, critical_curvature, criterion_code, criterion_name,
+                                     stress_by_code, stress_paper, stress_principal, stress_profile,
+                                     stress_von_mises, yield_twist_density)
+from rodbreak.model.material import Material, ParameterError, spaghetti
 
 SPAG = spaghetti()
 SIGMA_C = 1.9e7

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import rodbreak as rb
-from rodbreak.dynamics import check_time_step, stable_time_step
+from rodbreak.solvers.dynamics import check_time_step, stable_time_step
 
 UNDAMPED = rb.spaghetti(twist_damping=0.0)
 
@@ -162,8 +162,8 @@ def test_blow_up_is_reported_with_step_and_remedy():
     # dt is a third of the stability limit: the message names the strain and blames the state
     with pytest.raises(rb.SimulationError, match=r"step \d+ \(t = .*edge strain passed .*not the time step"):
         rb.simulate(rod, (), n_steps=2000, dt=1e-6, check_every=10)
-    from rodbreak import kernels
-    from rodbreak.dynamics import blow_up_message, stable_time_step
+    from rodbreak.rods.der import kernels
+    from rodbreak.solvers.dynamics import blow_up_message, stable_time_step
 
     near = blow_up_message("cascade", kernels.STATUS_NONFINITE, 7, 7e-6, 0.95 * stable_time_step(rod), rod)
     assert "non-finite" in near and "use a smaller dt" in near
@@ -211,7 +211,7 @@ def test_spaghetti_preset_values():
 @pytest.mark.slow  # compiling the ensemble loops costs about 8 s (serial) and 16 s (threaded) cold
 @pytest.mark.parametrize("threads", [False, True])
 def test_an_ensemble_in_one_compiled_call_equals_its_rods_one_by_one(threads):
-    from rodbreak.dynamics import simulate_many
+    from rodbreak.solvers.dynamics import simulate_many
 
     mat = rb.spaghetti()
     rods, boundaries = [], []

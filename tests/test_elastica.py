@@ -1,4 +1,4 @@
-"""Tests of the closed-form pinned-pinned Euler elastica (rodbreak.elastica)."""
+"""Tests of the closed-form pinned-pinned Euler elastica (rodbreak.solvers.planar_elastica)."""
 
 import math
 
@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from scipy.integrate import quad, solve_ivp
 
-from rodbreak.elastica import (M_FIGURE_EIGHT, Elastica, solve_end_distance, solve_load,
-                               solve_max_curvature)
-from rodbreak.material import ParameterError, spaghetti
+from rodbreak.solvers.planar_elastica import (M_FIGURE_EIGHT, Elastica, solve_end_distance, solve_load,
+                                              solve_max_curvature)
+from rodbreak.model.material import ParameterError, spaghetti
 
 L = 0.24
 EI = spaghetti().bending_stiffness

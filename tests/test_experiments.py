@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 
 import rodbreak as rb
-from rodbreak import analysis, theory
-from rodbreak.sweep import ensemble_points, grid_points, run_sweep
+from rodbreak.studies import analysis
+from rodbreak.model import theory
+from rodbreak.studies.sweep import ensemble_points, grid_points, run_sweep
 
 MAT = rb.spaghetti()
 
@@ -16,7 +17,7 @@ MAT = rb.spaghetti()
 def phase_table(tmp_path_factory):
     points = grid_points(protocol=["twist"], twist=list(np.radians([0, 90, 180, 250, 300, 345])),
                          end_distance=[0.17, 0.19, 0.21, 0.225, 0.235], min_fragment_length=[0.03])
-    return run_sweep("rodbreak.protocols:run_point", points, tmp_path_factory.mktemp("phase"),
+    return run_sweep("rodbreak.experiments.protocols:run_point", points, tmp_path_factory.mktemp("phase"),
                      workers=2, progress=False)
 
 
@@ -56,7 +57,7 @@ def test_quench_sweep_fragment_number_grows_with_speed(tmp_path):
     points = ensemble_points(grid_points(protocol=["quench"], speed=speeds, fracture_model=["paper"],
                                          n_elements=[50]), 2, seed=5,
                              distributions={"strength_disorder": ("fixed", 0.01)})
-    table = run_sweep("rodbreak.protocols:run_point", points, tmp_path, workers=2, progress=False)
+    table = run_sweep("rodbreak.experiments.protocols:run_point", points, tmp_path, workers=2, progress=False)
     assert (table["status"] == "ok").all()
     # N(v) is the prediction (lambda(v) is the input): each row's pieces tile the rod, none shorter than
     # its lambda(v), and the mean grows with the speed

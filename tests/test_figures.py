@@ -9,9 +9,11 @@ from matplotlib.transforms import Bbox
 from mpl_toolkits.axes_grid1.anchored_artists import AnchoredSizeBar
 
 import rodbreak as rb
-from rodbreak import analysis, movie, plots, theory
-from rodbreak.plots import plot_critical_ellipse
-from rodbreak.statics import equilibrium
+from rodbreak.studies import analysis
+from rodbreak.output import movie, plots
+from rodbreak.model import theory
+from rodbreak.output.plots import plot_critical_ellipse
+from rodbreak.solvers.statics import equilibrium
 
 
 @pytest.fixture(scope="module", params=[0, 180, 360])

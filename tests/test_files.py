@@ -16,11 +16,13 @@ import pandas as pd
 import pytest
 
 import rodbreak as rb
-from rodbreak import history, io, theory
-from rodbreak.io import tables
-from rodbreak.io.vtk import VTK_PIECE, read_vtkhdf, read_vtkhdf_times
-from rodbreak.reproduce import PAPER_VALUES, write_report
-from rodbreak.sweep import grid_points, list_points, run_sweep, store
+from rodbreak.solvers import history
+from rodbreak.output import io
+from rodbreak.model import theory
+from rodbreak.output.io import tables
+from rodbreak.output.io.vtk import VTK_PIECE, read_vtkhdf, read_vtkhdf_times
+from rodbreak.studies.reproduce import PAPER_VALUES, write_report
+from rodbreak.studies.sweep import grid_points, list_points, run_sweep, store
 
 TESTS_DIR = Path(__file__).resolve().parent
 sys.path.insert(0, str(TESTS_DIR))

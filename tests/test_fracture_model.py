@@ -10,19 +10,20 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 import rodbreak as rb
-from rodbreak import cascade, kernels
-from rodbreak.convergence import compare_levels, converge, converge_cascade, level_row
-from rodbreak.fracture import FractureModel, fracture_candidates, fracture_model
+from rodbreak.solvers import cascade
+from rodbreak.rods.der import kernels
+from rodbreak.experiments.convergence import compare_levels, converge, converge_cascade, level_row
+from rodbreak.model.fracture import FractureModel, fracture_candidates, fracture_model
 from rodbreak.rods import rod_model
-from rodbreak.resolution import (ResolutionWarning, auto_elements, auto_time_step, filter_wavelength,
-                                 resolve, stability_limit)
-from rodbreak.statics import equilibrium
+from rodbreak.rods.der.resolution import (ResolutionWarning, auto_elements, auto_time_step,
+                                          filter_wavelength, resolve, stability_limit)
+from rodbreak.solvers.statics import equilibrium
 
 from conftest import random_rod
 
 MAT = rb.spaghetti()
 DEG = np.pi / 180
-pytestmark = pytest.mark.filterwarnings("ignore::rodbreak.resolution.ResolutionWarning")
+pytestmark = pytest.mark.filterwarnings("ignore::rodbreak.rods.der.resolution.ResolutionWarning")
 
 
 # --- the cohesive moments of an opening crack --------------------------------------------

@@ -5,9 +5,9 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 import rodbreak as rb
-from rodbreak import hessian as hs
-from rodbreak import kernels
-from rodbreak.boundary import assemble
+from rodbreak.solvers.statics import hessian as hs
+from rodbreak.rods.der import kernels
+from rodbreak.model.boundary import assemble
 
 from conftest import random_rod
 

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 import rodbreak as rb
-from rodbreak import theory
-from rodbreak.impact import Impact, default_duration, impact_resolution
-from rodbreak.fracture import fracture_model
+from rodbreak.model import theory
+from rodbreak.experiments.impact import Impact, default_duration, impact_resolution
+from rodbreak.model.fracture import fracture_model
 
 MAT = rb.spaghetti()
 
@@ -58,7 +58,7 @@ def test_impact_refuses_speeds_past_a_tenth_of_the_wave_speed():
 def test_measured_buckling_wavelength_follows_gladden_and_converges():
     # the wavelength the dynamics picks out of a white straightness error, measured at the first
     # crack, is the fastest-growing one of theory, ~ V^(-1/2), and the same on two meshes
-    from rodbreak.impact import measured_buckling_wavelength
+    from rodbreak.experiments.impact import measured_buckling_wavelength
 
     measured = {}
     for speed, duration in ((30.0, 200e-6), (100.0, 55e-6)):
@@ -77,7 +77,7 @@ def test_measured_buckling_wavelength_follows_gladden_and_converges():
 def test_impact_exponent_fits_the_per_speed_means_where_the_length_is_defined():
     import pandas as pd
 
-    from rodbreak.impact import impact_exponent
+    from rodbreak.experiments.impact import impact_exponent
 
     speeds = np.repeat([20.0, 40.0, 80.0], 2)
     wavelength = 0.1 * speeds ** -0.5 * np.tile([0.95, 1.05], 3)

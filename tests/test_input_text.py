@@ -15,9 +15,9 @@ import pytest
 from rodbreak import cli
 from rodbreak.cli.convergence import parse_levels
 from rodbreak.cli.settings import CONVERGE_SETTINGS, convert
-from rodbreak.calibrate.tables import read_bench_table
-from rodbreak.material import ParameterError
-from rodbreak.units import check_expression, parse_integer, parse_quantity, parse_range
+from rodbreak.studies.calibrate.tables import read_bench_table
+from rodbreak.model.material import ParameterError
+from rodbreak.model.units import check_expression, parse_integer, parse_quantity, parse_range
 
 from test_inputs import assert_one_error_line
 
@@ -265,12 +265,12 @@ def test_levels_from_a_list_a_string_or_a_flag():
 @pytest.fixture
 def ladder_seen(monkeypatch):
     """converge_cascade replaced by one that refuses with the levels it was given (no physics)."""
-    import rodbreak.convergence
+    import rodbreak.experiments.convergence
 
     def fake(*args, levels=None, **kwargs):
         raise cli.UserError(f"levels seen: {levels!r}")
 
-    monkeypatch.setattr(rodbreak.convergence, "converge_cascade", fake)
+    monkeypatch.setattr(rodbreak.experiments.convergence, "converge_cascade", fake)
 
 
 @pytest.mark.parametrize("line", ["levels = [50, 100]", 'levels = "50,100"', "levels = [50.0, 100]"])

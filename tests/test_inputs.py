@@ -18,10 +18,10 @@ import pytest
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
-from rodbreak import calibrate as cal
+from rodbreak.studies import calibrate as cal
 from rodbreak import cli
-from rodbreak.material import ParameterError
-from rodbreak.units import check_expression, parse_integer, parse_quantity
+from rodbreak.model.material import ParameterError
+from rodbreak.model.units import check_expression, parse_integer, parse_quantity
 
 #: hypothesis examples a property test draws: more in the slow set
 EXAMPLES = 100 if os.environ.get("RODBREAK_SLOW") == "1" else 20
@@ -113,7 +113,7 @@ def test_one_unit_registry_in_the_package():
     from pathlib import Path
 
     import rodbreak
-    from rodbreak import units
+    from rodbreak.model import units
 
     makers = sorted(p.name for p in Path(rodbreak.__file__).parent.rglob("*.py")
                     if "UnitRegistry(" in p.read_text() or "get_application_registry" in p.read_text())
@@ -191,7 +191,7 @@ def test_huge_exponents_are_refused_before_pint(text):
 
 
 def test_ranges_are_bounded():
-    from rodbreak.units import parse_range
+    from rodbreak.model.units import parse_range
 
     assert parse_range("0deg:90deg:3", "angle", "--twist") == pytest.approx([0.0, math.pi / 4, math.pi / 2])
     for text in ("0:1:99999999999", "0:1:" + "9" * 5000, "0:1:0"):

@@ -1,4 +1,4 @@
-"""Files: atomic writing, HDF5 trajectories, tables, VTK PolyData series (rodbreak.io)."""
+"""Files: atomic writing, HDF5 trajectories, tables, VTK PolyData series (rodbreak.output.io)."""
 
 import dataclasses
 import os
@@ -10,10 +10,11 @@ import pandas as pd
 import pytest
 
 import rodbreak as rb
-from rodbreak import history, io
-from rodbreak.cascade import FractureEvent, replay
-from rodbreak.material import ParameterError
-from rodbreak.statics import equilibrium
+from rodbreak.solvers import history
+from rodbreak.output import io
+from rodbreak.solvers.cascade import FractureEvent, replay
+from rodbreak.model.material import ParameterError
+from rodbreak.solvers.statics import equilibrium
 
 HISTORY = ("times", "positions", "twist", "curvature", "twist_density", "stress", "energies",
            "arc_length", "fragment_lengths")

@@ -5,7 +5,7 @@ from hypothesis import given, settings, strategies as st
 from scipy.spatial.transform import Rotation
 
 import rodbreak as rb
-from rodbreak.dynamics import elastic_state
+from rodbreak.solvers.dynamics import elastic_state
 
 from conftest import random_rod
 

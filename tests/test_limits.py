@@ -9,7 +9,9 @@ import pytest
 
 import rodbreak as rb
 from rodbreak.solvers import driver
-from rodbreak import cascade, cli, dynamics, io
+from rodbreak.solvers import cascade, dynamics
+from rodbreak import cli
+from rodbreak.output import io
 
 MAT = rb.spaghetti()
 

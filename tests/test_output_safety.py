@@ -20,9 +20,10 @@ from pathlib import Path
 import pytest
 
 import rodbreak as rb
-from rodbreak import cli, io
+from rodbreak import cli
+from rodbreak.output import io
 from rodbreak.cli import experiment, stopping
-from rodbreak.io import folders
+from rodbreak.output.io import folders
 
 RUN = ["run", "--end-distance", "18cm", "--elements", "30", "--fracture-model", "paper", "--duration", "0.2ms"]
 RUN_NAMES = ["cascade.vtkhdf", "summary.json", "trajectory.h5"]
@@ -31,7 +32,7 @@ RUN_NAMES = ["cascade.vtkhdf", "summary.json", "trajectory.h5"]
 @pytest.fixture(scope="module")
 def small_cascade():
     """A cheap replayed cascade (30 elements, the paper's model, 0.2 ms)."""
-    from rodbreak import cascade
+    from rodbreak.solvers import cascade
 
     return cascade.replay(rb.spaghetti(), 0.18, 0.0, min_fragment_length=0.03, n_elements=30,
                           fracture_model="paper", duration=2e-4)
@@ -297,9 +298,9 @@ def test_ctrl_c_says_nothing_was_saved_where_nothing_was(capfd, tmp_path, monkey
     monkeypatch.setattr(experiment, "run_experiment", interrupted)
     code, out, err = rodbreak_cli(capfd, *RUN, "--output", tmp_path / "run")
     assert (code, out, err) == (130, "", ["rodbreak: interrupted; nothing was saved"])
-    import rodbreak.statics
+    import rodbreak.solvers.statics
 
-    monkeypatch.setattr(rodbreak.statics, "equilibrium", interrupted)
+    monkeypatch.setattr(rodbreak.solvers.statics, "equilibrium", interrupted)
     code, _, err = rodbreak_cli(capfd, "shape", "--end-distance", "18cm", "--elements", "30")
     assert (code, err) == (130, ["rodbreak: interrupted; nothing was saved"])
     assert names(tmp_path) == []
@@ -317,7 +318,7 @@ def test_ctrl_c_after_the_run_folder_is_written_says_it_is_saved(capfd, tmp_path
 
 
 def test_a_sweep_folder_says_how_many_points_it_keeps(tmp_path):
-    from rodbreak.sweep import run_sweep
+    from rodbreak.studies.sweep import run_sweep
 
     from sweep_tasks import square
 
@@ -381,16 +382,16 @@ def test_sigterm_to_a_real_run_leaves_no_partial_folder(tmp_path):
 
 
 def test_ctrl_c_in_an_impact_sweep_says_how_many_points_are_saved(capfd, tmp_path, monkeypatch):
-    import rodbreak.sweep
+    import rodbreak.studies.sweep
     from sweep_tasks import square
 
-    real = rodbreak.sweep.run_sweep
+    real = rodbreak.studies.sweep.run_sweep
 
     def two_then_ctrl_c(task, points, out, **kwargs):
         real(square, [{"x": 1.0}, {"x": 2.0}], out, workers=1, progress=False)
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(rodbreak.sweep, "run_sweep", two_then_ctrl_c)
+    monkeypatch.setattr(rodbreak.studies.sweep, "run_sweep", two_then_ctrl_c)
     out = tmp_path / "impact"
     code, _, err = rodbreak_cli(capfd, "impact", "--speed", "10m/s,20m/s,40m/s", "--out", out, "--workers", "1")
     assert (code, err) == (130, [f"rodbreak: interrupted; 2 of 2 points are saved in {out}: rerun the same "

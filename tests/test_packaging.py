@@ -16,9 +16,10 @@ from pathlib import Path
 import pytest
 
 import rodbreak
-from rodbreak import cli, io
-from rodbreak.material import ParameterError
-from rodbreak.sweep import cluster, grid_points, run_sweep
+from rodbreak import cli
+from rodbreak.output import io
+from rodbreak.model.material import ParameterError
+from rodbreak.studies.sweep import cluster, grid_points, run_sweep
 
 try:  # Python >= 3.11
     import tomllib
@@ -75,8 +76,8 @@ def test_docs_build_in_strict_mode(tmp_path):
     api = (site / "api" / "index.html").read_text(encoding="utf-8")
     for name in ("rodbreak.Material", "rodbreak.Rod", "rodbreak.simulate", "rodbreak.replay",
                  "rodbreak.predict", "rodbreak.run_cascade", "rodbreak.CascadeResult",
-                 "rodbreak.FractureEvent", "rodbreak.sweep.run_sweep",
-                 "rodbreak.calibrate.calibrate_material"):
+                 "rodbreak.FractureEvent", "rodbreak.studies.sweep.run_sweep",
+                 "rodbreak.studies.calibrate.calibrate_material"):
         assert f'id="{name}"' in api, f"{name} is missing from the API page"
 
 
@@ -160,7 +161,7 @@ def test_formats_page_names_every_stored_field():
               + ["events", "material/", "settings/", "final/", "initial/", "columns", "units"])
     summary_keys = ["n_fragments", "fragment_lengths_m", "late_fractures", "cascade_window_s", "kappa_c_per_m",
                     "sigma_c_pa", "C_peak", "min_fragment_length_m", "end_distance_m", "twist_rad",
-                    "shape_relaxation_m", *rodbreak.cascade.RESOLUTION_KEYS]
+                    "shape_relaxation_m", *rodbreak.solvers.cascade.RESOLUTION_KEYS]
     undocumented = sorted({f for f in fields + summary_keys if f"`{f}`" not in text})
     assert not undocumented, f"docs/formats.md does not name {undocumented}"
     assert f"`{io.FORMAT}`" in text or f'"{io.FORMAT}"' in text
@@ -267,7 +268,7 @@ def recording_import(name, globals=None, locals=None, fromlist=(), level=0):
     return original_import(name, globals, locals, fromlist, level)
 
 builtins.__import__ = recording_import
-import rodbreak, rodbreak.cli, rodbreak.sweep, rodbreak.io
+import rodbreak, rodbreak.cli, rodbreak.studies.sweep, rodbreak.output.io
 code = rodbreak.cli.main(["sweep", "--help"])
 print(json.dumps({"attempts": attempts, "loaded": [m for m in HIDDEN if sys.modules.get(m) is not None],
                   "code": code}))
@@ -291,7 +292,7 @@ def test_rodbreak_imports_without_dask_or_pyarrow_and_never_asks_for_them():
 def test_importing_rodbreak_and_its_cli_loads_no_dask_distributed():
     # dask itself may be loaded by pint and pyarrow by pandas where they are installed (their own
     # optional imports); dask.distributed is loaded only by rodbreak's sweep code, and only on use
-    code = ("import json, sys, rodbreak, rodbreak.cli, rodbreak.sweep; "
+    code = ("import json, sys, rodbreak, rodbreak.cli, rodbreak.studies.sweep; "
             "print(json.dumps({'loaded': [m for m in ('distributed', 'dask.distributed') if m in sys.modules]}))")
     assert run_python(code)["loaded"] == []
 
@@ -311,7 +312,7 @@ def without_distributed(monkeypatch):
 def test_scheduler_without_distributed_is_one_line_naming_the_extra(without_distributed, tmp_path, scheduler):
     out = tmp_path / "out"
     with pytest.raises(cluster.DistributedMissingError) as info:
-        run_sweep("rodbreak.protocols:run_point", grid_points(twist=[0.0]), out, scheduler=scheduler)
+        run_sweep("rodbreak.experiments.protocols:run_point", grid_points(twist=[0.0]), out, scheduler=scheduler)
     message = str(info.value)
     assert isinstance(info.value, ParameterError) and isinstance(info.value, cluster.SchedulerError)
     assert "\n" not in message
@@ -321,7 +322,7 @@ def test_scheduler_without_distributed_is_one_line_naming_the_extra(without_dist
 
 def test_a_bad_scheduler_object_is_still_a_type_error_without_distributed(without_distributed, tmp_path):
     with pytest.raises(cluster.SchedulerError, match="scheduler must be an address") as info:
-        run_sweep("rodbreak.protocols:run_point", grid_points(twist=[0.0]), tmp_path / "out", scheduler=42)
+        run_sweep("rodbreak.experiments.protocols:run_point", grid_points(twist=[0.0]), tmp_path / "out", scheduler=42)
     assert not isinstance(info.value, cluster.DistributedMissingError)
 
 

@@ -1,4 +1,4 @@
-"""The resource planner (rodbreak.resources): work that would not fit the machine is refused on
+"""The resource planner (rodbreak.solvers.resources): work that would not fit the machine is refused on
 every command before any statics or dynamics, in one line naming the option that makes it fit;
 its estimates match what a run holds; what it accepts runs as before."""
 
@@ -11,9 +11,12 @@ import numpy as np
 import pytest
 
 import rodbreak as rb
-from rodbreak import cascade, cli, fracture, impact, protocols, release, resources, statics
-from rodbreak.fracture import fracture_model
-from rodbreak.resolution import resolve
+from rodbreak.solvers import cascade, resources, statics
+from rodbreak import cli
+from rodbreak.model import fracture
+from rodbreak.experiments import impact, protocols, release
+from rodbreak.model.fracture import fracture_model
+from rodbreak.rods.der.resolution import resolve
 from rodbreak.solvers import driver
 
 MAT = rb.spaghetti()

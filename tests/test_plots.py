@@ -1,4 +1,4 @@
-"""Figures (rodbreak.plots) and movies (rodbreak.movie)."""
+"""Figures (rodbreak.output.plots) and movies (rodbreak.output.movie)."""
 
 import imageio.v2 as imageio
 import numpy as np
@@ -7,11 +7,12 @@ import pytest
 from PIL import Image
 
 import rodbreak as rb
-from rodbreak import movie, plots, theory
-from rodbreak.cascade import replay
-from rodbreak.history import history_stress, open_cracks
-from rodbreak.material import ParameterError
-from rodbreak.statics import equilibrium
+from rodbreak.output import movie, plots
+from rodbreak.model import theory
+from rodbreak.solvers.cascade import replay
+from rodbreak.solvers.history import history_stress, open_cracks
+from rodbreak.model.material import ParameterError
+from rodbreak.solvers.statics import equilibrium
 
 
 @pytest.fixture(scope="module")

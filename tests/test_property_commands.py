@@ -30,7 +30,8 @@ import typer
 from hypothesis import HealthCheck, Phase, event, example, given, settings
 from hypothesis import strategies as st
 
-from rodbreak import cli, resources
+from rodbreak import cli
+from rodbreak.solvers import resources
 
 #: hypothesis examples of each property (besides its explicit rows): more in the slow set; the default
 #: run keeps a few per property to stay within its time budget
@@ -79,11 +80,13 @@ class Probe:
 @pytest.fixture
 def probe(monkeypatch):
     """The work of every command stopped where it begins (Reached), the planner and the protocols watched."""
-    from rodbreak import convergence, dynamics, impact, release, reproduce, sweep
-    from rodbreak.cascade import run as cascade_run
+    from rodbreak.experiments import convergence, impact, release
+    from rodbreak.solvers import dynamics
+    from rodbreak.studies import reproduce, sweep
+    from rodbreak.solvers.cascade import run as cascade_run
     from rodbreak.cli import experiment
-    from rodbreak.statics import problem
-    from rodbreak.sweep import runner
+    from rodbreak.solvers.statics import problem
+    from rodbreak.studies.sweep import runner
 
     found = Probe()
     check_work = resources.check_work
@@ -249,7 +252,7 @@ def check_arguments(reached: Reached, outcome: Outcome) -> None:
 def check_points(reached: Reached, outcome: Outcome) -> list[dict]:
     """A sweep reached with points whose every distinct one the planner accepts (planned here
     again, resources.check_plan), all their numbers finite."""
-    from rodbreak.protocols import point_spec
+    from rodbreak.experiments.protocols import point_spec
 
     context = f"rodbreak {' '.join(outcome.args)}"
     points = reached.given["points"]

@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 
 import rodbreak as rb
-from rodbreak import theory
-from rodbreak.elastica import solve_end_distance
-from rodbreak.protocols import LEAD_PERIODS, Quench, Release, run_point
-from rodbreak.theory import quench_fragment_length
+from rodbreak.model import theory
+from rodbreak.solvers.planar_elastica import solve_end_distance
+from rodbreak.experiments.protocols import LEAD_PERIODS, Quench, Release, run_point
+from rodbreak.model.theory import quench_fragment_length
 
 MAT = rb.spaghetti()
 

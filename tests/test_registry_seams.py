@@ -16,8 +16,8 @@ import pytest
 
 import rodbreak as rb
 from rodbreak import cli
-from rodbreak import experiments_registry as registry
-from rodbreak.material import ParameterError
+from rodbreak.experiments import registry as registry
+from rodbreak.model.material import ParameterError
 from rodbreak.model import criteria
 
 #: the paper's model and mesh with a short cascade: a run takes a fraction of a second
@@ -47,7 +47,7 @@ class Compression(rb.Protocol):
     @classmethod
     def _twist(cls, spec):
         """The twist protocol's PointSpec at the same end distance."""
-        from rodbreak.protocols import PointSpec
+        from rodbreak.experiments.protocols import PointSpec
 
         return PointSpec("twist", spec.material, {k: v for k, v in spec.settings.items() if k != "compression"})
 
@@ -79,8 +79,8 @@ def compression():
 
 
 def test_a_registered_protocol_and_its_setting_are_known_everywhere(compression):
-    from rodbreak.protocols import POINT_KINDS, PROTOCOLS
-    from rodbreak.sweep.config import setting_kinds
+    from rodbreak.experiments.protocols import POINT_KINDS, PROTOCOLS
+    from rodbreak.studies.sweep.config import setting_kinds
 
     assert registry.protocol_class("compression") is compression
     assert PROTOCOLS == ("twist", "quench", "impact", "compression")
@@ -95,7 +95,7 @@ def test_a_registered_protocol_and_its_setting_are_known_everywhere(compression)
 
 def test_unregistering_leaves_the_built_in_protocols(compression):
     registry.unregister_protocol("compression")
-    from rodbreak.protocols import POINT_KINDS, PROTOCOLS
+    from rodbreak.experiments.protocols import POINT_KINDS, PROTOCOLS
 
     assert PROTOCOLS == ("twist", "quench", "impact") and "compression" not in POINT_KINDS
     with pytest.raises(ParameterError, match="protocol must be one of 'twist', 'quench', 'impact', got 'compression'"):
@@ -159,7 +159,7 @@ def test_a_bad_setting_of_the_registered_protocol_is_one_line_naming_it(compress
 
 def test_each_default_is_declared_once():
     from rodbreak.cli.settings import CASCADE_SETTINGS, RUN_SETTINGS
-    from rodbreak.resources import CASCADE_WINDOW
+    from rodbreak.solvers.resources import CASCADE_WINDOW
 
     assert registry.CASCADE_WINDOW == CASCADE_WINDOW == 2e-3
     for name in ("duration", "cascade_window"):
@@ -167,7 +167,7 @@ def test_each_default_is_declared_once():
     assert CASCADE_SETTINGS["duration"] is registry.SETTINGS["duration"]
     assert RUN_SETTINGS["elements"] is registry.SETTINGS["n_elements"]
     assert registry.setting("end_distance").unit == "m" and registry.setting("twist").unit == "rad"
-    from rodbreak.protocols import Quench, QuenchProtocol
+    from rodbreak.experiments.protocols import Quench, QuenchProtocol
 
     assert {k: QuenchProtocol.settings[k].default for k in ("lambda0", "v0", "lead_periods")} == \
         {k: getattr(Quench.__dataclass_fields__[k], "default") for k in ("lambda0", "v0", "lead_periods")}
@@ -198,7 +198,7 @@ def whole_shear():
 
 def _replayed_stress(criterion: str) -> float:
     """sigma_c [Pa] a replay at TWISTED (200 deg: the test criterion reaches sigma_c by twist alone at 255) finds for a criterion: the peak stress of its equilibrium."""
-    from rodbreak import cascade
+    from rodbreak.solvers import cascade
 
     eq = rb.equilibrium(rb.spaghetti(), 0.18, math.radians(200.0), n_elements=50)
     return float(cascade.joint_stresses(eq.rod, eq.boundary, eq.rod.material, criterion).max())

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import rodbreak as rb
-from rodbreak import theory
-from rodbreak.release import Release
+from rodbreak.model import theory
+from rodbreak.experiments.release import Release
 
 MAT = rb.spaghetti()
 

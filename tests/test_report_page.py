@@ -17,8 +17,8 @@ import pytest
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from rodbreak.reproduce import PAPER_VALUES, write_report
-from rodbreak.report_page import PAGE_NAME, TABLE_ROWS, write_report_page
+from rodbreak.studies.reproduce import PAPER_VALUES, write_report
+from rodbreak.output.report_page import PAGE_NAME, TABLE_ROWS, write_report_page
 
 BROWSERS = ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable")
 BROWSER_TIMEOUT_S = 120
@@ -39,7 +39,7 @@ def tiny_figure(path: Path, colour: str) -> None:
 
 
 def tiny_movie(stem: Path) -> None:
-    """stem.mp4 (H.264, as rodbreak.movie writes it) and stem.gif of a few coloured frames."""
+    """stem.mp4 (H.264, as rodbreak.output.movie writes it) and stem.gif of a few coloured frames."""
     frames = [np.full((48, 64, 3), (40 * k, 200 - 30 * k, 90), np.uint8) for k in range(6)]
     with imageio.get_writer(stem.with_suffix(".mp4"), format="FFMPEG", mode="I", fps=5, codec="libx264",
                             pixelformat="yuv420p", macro_block_size=1, ffmpeg_log_level="error") as writer:

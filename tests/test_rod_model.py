@@ -8,8 +8,10 @@ import numpy as np
 import pytest
 
 import rodbreak as rb
-from rodbreak import cascade, fracture, kernels
-from rodbreak.io.hdf5 import ROD_ARRAYS
+from rodbreak.solvers import cascade
+from rodbreak.model import fracture
+from rodbreak.rods.der import kernels
+from rodbreak.output.io.hdf5 import ROD_ARRAYS
 from rodbreak.model import criteria
 from rodbreak.rods import RodModel, register_rod_model, rod_model, rod_models
 from rodbreak.rods.der.model import DiscreteElasticRod

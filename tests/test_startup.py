@@ -40,7 +40,7 @@ def heavy_modules_loaded(code: str) -> list[str]:
 
 
 def test_import_rodbreak_loads_no_heavy_library():
-    assert heavy_modules_loaded("import rodbreak, rodbreak.cli, rodbreak.io") == []
+    assert heavy_modules_loaded("import rodbreak, rodbreak.cli, rodbreak.output.io") == []
 
 
 def test_help_loads_no_heavy_library():
@@ -64,33 +64,33 @@ def test_public_names_resolve_to_their_modules_objects():
 
 def test_from_import_and_submodules_work():
     from rodbreak import Rod, run_point, spaghetti  # noqa: F401
-    from rodbreak.rod import Rod as RodItself
+    from rodbreak.rods.der.rod import Rod as RodItself
 
     assert Rod is RodItself
-    assert rodbreak.statics.__name__ == "rodbreak.statics"
-    assert rodbreak.io.write_table is rodbreak.io.tables.write_table
+    assert rodbreak.solvers.statics.__name__ == "rodbreak.solvers.statics"
+    assert rodbreak.output.io.write_table is rodbreak.output.io.tables.write_table
     assert rodbreak.cli.run_experiment.__module__ == "rodbreak.cli.experiment"
 
 
 def test_an_unknown_name_is_an_attribute_error_naming_it():
-    for package in (rodbreak, rodbreak.io, rodbreak.cli):
+    for package in (rodbreak, rodbreak.output.io, rodbreak.cli):
         with pytest.raises(AttributeError, match=f"{package.__name__}' has no attribute 'no_such_name'"):
             package.no_such_name  # noqa: B018
     assert not hasattr(rodbreak, "__wrapped__")  # dunder look-ups (inspect, doctest) find nothing
 
 
 def test_statics_and_dynamics_errors_are_the_users_once_loaded():
-    from rodbreak.dynamics import SimulationError
-    from rodbreak.material import ParameterError
-    from rodbreak.statics import StaticsError
-    from rodbreak.units import UserError
+    from rodbreak.solvers.dynamics import SimulationError
+    from rodbreak.model.material import ParameterError
+    from rodbreak.solvers.statics import StaticsError
+    from rodbreak.model.units import UserError
 
     assert set(entry.user_errors()) == {UserError, ParameterError, StaticsError, SimulationError}
 
 
 def test_a_statics_error_in_a_command_is_one_line_with_exit_code_2(monkeypatch, capsys):
     from rodbreak.cli import experiment
-    from rodbreak.statics import StaticsError
+    from rodbreak.solvers.statics import StaticsError
 
     def fail(*args, **kwargs):
         raise StaticsError("no equilibrium at --end-distance 0.18 m")
@@ -133,11 +133,11 @@ def test_kernels_are_cached_and_found_again_from_another_process_and_directory(t
 
 
 def test_an_inner_kernel_called_from_python_is_a_type_error_naming_it():
-    from rodbreak import kernels
-    from rodbreak.rods import rod_model
+    from rodbreak.rods.der import kernels
+    from rodbreak.rods import jit, rod_model
 
     with pytest.raises(TypeError, match="^cross3 is an inner kernel, compiled to be called only by other kernels"):
         kernels.cross3(1.0, 0.0, 0.0, 0.0, 1.0, 0.0)  # (without the guard: a segmentation fault)
-    assert isinstance(kernels.verlet_step, kernels.jit.InnerKernel)
-    assert not isinstance(rod_model().compiled().integrate, kernels.jit.InnerKernel)
-    assert isinstance(rod_model().compiled().stress_squared, kernels.jit.InnerKernel)
+    assert isinstance(kernels.verlet_step, jit.InnerKernel)
+    assert not isinstance(rod_model().compiled().integrate, jit.InnerKernel)
+    assert isinstance(rod_model().compiled().stress_squared, jit.InnerKernel)

@@ -6,11 +6,12 @@ import numpy as np
 import pytest
 
 import rodbreak as rb
-from rodbreak import fracture, statics
-from rodbreak.dynamics import elastic_state
-from rodbreak.elastica import solve_end_distance, solve_max_curvature
-from rodbreak.material import ParameterError
-from rodbreak.statics import StaticsError
+from rodbreak.model import fracture
+from rodbreak.solvers import statics
+from rodbreak.solvers.dynamics import elastic_state
+from rodbreak.solvers.planar_elastica import solve_end_distance, solve_max_curvature
+from rodbreak.model.material import ParameterError
+from rodbreak.solvers.statics import StaticsError
 
 MAT = rb.spaghetti()
 L = MAT.length
@@ -301,7 +302,7 @@ def test_end_distance_derivative_matches_finite_differences():
 def test_loaded_equilibrium_follows_the_loading_history():
     # at 360 degrees the twisted rod holds two stable shapes at one D; twisting nearly straight and
     # then bending (the experiment) stays on the near-planar branch until it is lost, then snaps
-    from rodbreak.statics import equilibrium, loaded_equilibrium, loading_path
+    from rodbreak.solvers.statics import equilibrium, loaded_equilibrium, loading_path
 
     mat = rb.spaghetti()
     tw = 2 * np.pi
@@ -400,7 +401,7 @@ def test_fine_mesh_loaded_equilibrium_and_fracture():
 def reduced_hessian_is_positive_definite(eq):
     """Smallest eigenvalue of the symmetric part of the Hessian over the free DOFs, positions in
     L and energies in EI / L, from hessian.hessian (independent of the solver's own check)."""
-    from rodbreak.hessian import band_to_dense, hessian
+    from rodbreak.solvers.statics.hessian import band_to_dense, hessian
 
     h = band_to_dense(hessian(eq.rod, eq.boundary))
     free = np.setdiff1d(np.arange(h.shape[0]), statics.fixed_dofs(eq.rod.n_vertices))

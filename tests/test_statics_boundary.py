@@ -25,15 +25,10 @@ import pytest
 from scipy.optimize import brentq
 
 from rodbreak import cli
-from rodbreak.boundary import Clamped, Free, Hinged, Pinned
-from rodbreak.elastica import solve_end_distance, solve_load
-from rodbreak.material import ParameterError, spaghetti
-from rodbreak.statics import (
-    boundary_conditions,
-    equilibrium,
-    lowest_eigenvalue,
-    straight_equilibrium,
-)
+from rodbreak.model.boundary import Clamped, Free, Hinged, Pinned
+from rodbreak.solvers.planar_elastica import solve_end_distance, solve_load
+from rodbreak.model.material import ParameterError, spaghetti
+from rodbreak.solvers.statics import boundary_conditions, equilibrium, lowest_eigenvalue, straight_equilibrium
 
 MAT = spaghetti()
 L, EI, GJ = MAT.length, MAT.bending_stiffness, MAT.twist_stiffness
@@ -207,7 +202,7 @@ def test_pinned_stages_leave_a_bent_rod_free_to_turn_about_x():
 
 
 def test_loading_path_between_clamps_follows_the_clamped_branch():
-    from rodbreak.statics import loading_path
+    from rodbreak.solvers.statics import loading_path
 
     path = loading_path(MAT, 0.0, end_distances=np.array([0.99, 0.9, 0.8]) * L, n_elements=30, boundary=CLAMPED)
     for eq in path.equilibria:
@@ -220,7 +215,7 @@ def test_a_clamped_path_that_loses_its_planar_branch_snaps_under_the_clamps():
     """Between clamps the planar branch loses stability near D = 0.45 L (30 elements); the snap that
     follows runs under the same clamps (dynamics and the polishing Newton alike) to a stable state
     out of the plane, the clamped end edges still along x."""
-    from rodbreak.statics import loading_path
+    from rodbreak.solvers.statics import loading_path
 
     path = loading_path(MAT, 0.0, end_distances=np.linspace(0.9, 0.3, 13) * L, n_elements=30, boundary=CLAMPED)
     snapped = [eq for eq in path.equilibria if getattr(eq, "snapped", False)]

@@ -7,8 +7,8 @@ import pytest
 from scipy import stats
 
 import rodbreak as rb
-from rodbreak.strength import (failure_probability, fit_weibull, joint_segment_lengths,
-                               size_effect_scale, weibull_strengths)
+from rodbreak.model.strength import (failure_probability, fit_weibull, joint_segment_lengths,
+                                     size_effect_scale, weibull_strengths)
 
 M, SCALE, L0 = 6.0, 20e6, 0.24
 

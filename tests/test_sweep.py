@@ -14,8 +14,8 @@ import pandas as pd
 import pytest
 
 from rodbreak import ParameterError
-from rodbreak.sweep import (SweepError, collect_results, ensemble_points, grid_points, list_points, point_key,
-                            run_sweep, store, task_path)
+from rodbreak.studies.sweep import (SweepError, collect_results, ensemble_points, grid_points, list_points,
+                                    point_key, run_sweep, store, task_path)
 
 TESTS_DIR = Path(__file__).resolve().parent
 sys.path.insert(0, str(TESTS_DIR))
@@ -24,7 +24,7 @@ import sweep_tasks  # noqa: E402
 ENV = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [str(TESTS_DIR), os.environ.get("PYTHONPATH")]))}
 SCRIPT = """
 import json, signal, sys
-from rodbreak.sweep import list_points, run_sweep
+from rodbreak.studies.sweep import list_points, run_sweep
 signal.signal(signal.SIGINT, signal.default_int_handler)   # Ctrl-C raises even if started with SIGINT ignored
 run_sweep("sweep_tasks:logged_square", list_points(json.loads(sys.argv[2])), sys.argv[1], workers=2, progress=False)
 """
@@ -221,7 +221,7 @@ def test_a_worker_whose_sweep_died_while_it_started_exits(monkeypatch):
     # by the time its initializer runs: it must compare with the sweep's pid, not its own parent's
     import threading
 
-    from rodbreak.sweep import local
+    from rodbreak.studies.sweep import local
 
     exited = threading.Event()
     codes = []
@@ -342,7 +342,7 @@ def test_resume_recomputes_unreadable_records_and_removes_temporaries(tmp_path):
 
 
 def test_a_folder_in_use_is_refused_and_no_lock_file_is_left(tmp_path):
-    from rodbreak.sweep import store
+    from rodbreak.studies.sweep import store
 
     run_sweep(sweep_tasks.square, grid_points(x=[1]), tmp_path, workers=1, progress=False)
     assert not (tmp_path / ".sweep.lock").exists()

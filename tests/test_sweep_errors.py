@@ -18,9 +18,10 @@ import time
 import pandas as pd
 import pytest
 
-import rodbreak.protocols
-from rodbreak import cli, sweep
-from rodbreak.material import ParameterError
+import rodbreak.experiments.protocols
+from rodbreak import cli
+from rodbreak.studies import sweep
+from rodbreak.model.material import ParameterError
 
 #: a fast point: the paper's instantaneous model on the paper's 50 elements (about 20 ms)
 FAST = '[fixed]\nfracture_model = "paper"\nn_elements = 50\n'
@@ -90,9 +91,9 @@ def test_bad_config_is_one_line_and_exit_2_before_any_work(capfd, tmp_path, text
 ])
 def test_run_point_refuses_what_validate_point_refuses_alike(point, fragment):
     with pytest.raises(ParameterError, match=re.escape(fragment)) as checked:
-        rodbreak.protocols.validate_point(point)
+        rodbreak.experiments.protocols.validate_point(point)
     with pytest.raises(ParameterError) as ran:      # before any statics: one parser for both
-        rodbreak.protocols.run_point(point)
+        rodbreak.experiments.protocols.run_point(point)
     assert str(ran.value) == str(checked.value)
 
 
@@ -150,7 +151,7 @@ def test_bad_scheduler_is_one_line_at_once(capfd, tmp_path, address, fragment):
 @pytest.fixture
 def flaky_run_point(monkeypatch):
     """run_point, but RuntimeError at end_distance 19 cm while calls['fail']; counts calls per end distance."""
-    real = rodbreak.protocols.run_point
+    real = rodbreak.experiments.protocols.run_point
     calls = {"fail": True}
 
     def flaky(params):
@@ -160,8 +161,8 @@ def flaky_run_point(monkeypatch):
             raise RuntimeError("the solver had a bad day")
         return real(params)
 
-    monkeypatch.setattr(rodbreak.protocols, "run_point", flaky)
-    sweep.load_task.cache_clear()                 # resolve "rodbreak.protocols:run_point" again
+    monkeypatch.setattr(rodbreak.experiments.protocols, "run_point", flaky)
+    sweep.load_task.cache_clear()                 # resolve "rodbreak.experiments.protocols:run_point" again
     yield calls
     sweep.load_task.cache_clear()
 

@@ -14,13 +14,13 @@ import signal
 import pandas as pd
 import pytest
 
-import rodbreak.protocols
+import rodbreak.experiments.protocols
 import sweep_tasks  # noqa: F401  (tasks the sweeps here run, importable by name)
-from rodbreak import reproduce, sweep
-from rodbreak.material import ParameterError
-from rodbreak.sweep import store
-from rodbreak.sweep.config import TAIL, sweep_points
-from rodbreak.units import UserError
+from rodbreak.studies import reproduce, sweep
+from rodbreak.model.material import ParameterError
+from rodbreak.studies.sweep import store
+from rodbreak.studies.sweep.config import TAIL, sweep_points
+from rodbreak.model.units import UserError
 from test_sweep_errors import FAST, assert_one_error_line, records, rodbreak_cli, write_config
 
 
@@ -138,7 +138,7 @@ def test_values_that_would_fail_only_at_run_time_are_refused_before_any_point(ca
 def test_the_range_checked_is_the_stated_tail_of_each_distribution():
     from scipy import stats
 
-    from rodbreak.sweep.config import distribution_range
+    from rodbreak.studies.sweep.config import distribution_range
 
     assert TAIL == pytest.approx(stats.norm.sf(5), rel=1e-12)
     assert distribution_range(("normal", 19e6, 1e6)) == pytest.approx((14e6, 24e6))       # mean +- 5 sd
@@ -173,7 +173,7 @@ def test_critical_stress_and_sigma_c_together_are_refused(capfd, tmp_path):
     line = sweep_refused(capfd, tmp_path, '[grid]\nsigma_c = ["19 MPa"]\n[fixed]\nsigma_c = "19 MPa"\n')
     assert "sigma_c in both [grid] and [fixed]" in line
     with pytest.raises(ParameterError, match="critical_stress and sigma_c are the same setting"):
-        rodbreak.protocols.validate_point({"critical_stress": 1.9e7, "sigma_c": 2e7})
+        rodbreak.experiments.protocols.validate_point({"critical_stress": 1.9e7, "sigma_c": 2e7})
 
 
 # --- 4. the studies' options, checked up front -----------------------------------------------
@@ -217,7 +217,7 @@ def test_the_experiments_check_their_points_before_any_runs(tmp_path):
 
 # --- 6. the sweep's record ------------------------------------------------------------------
 
-@pytest.mark.parametrize("content", [b'{"format": 1, "task": "rodbreak.protocols:run_point", "keys": ["ab',
+@pytest.mark.parametrize("content", [b'{"format": 1, "task": "rodbreak.experiments.protocols:run_point", "keys": ["ab',
                                      bytes(range(256)), b"[1, 2]", b'{"task": 3}'],
                          ids=["truncated", "binary", "a-list", "no-points"])
 def test_an_unreadable_sweep_record_is_one_line_and_left_as_it_is(capfd, tmp_path, content):
@@ -271,8 +271,8 @@ def terminating_run_point(monkeypatch):
             os.kill(os.getpid(), signal.SIGTERM)
         return {"n_fragments": 2}
 
-    monkeypatch.setattr(rodbreak.protocols, "run_point", run_point)
-    sweep.load_task.cache_clear()                 # resolve "rodbreak.protocols:run_point" again
+    monkeypatch.setattr(rodbreak.experiments.protocols, "run_point", run_point)
+    sweep.load_task.cache_clear()                 # resolve "rodbreak.experiments.protocols:run_point" again
     yield calls
     sweep.load_task.cache_clear()
 
@@ -320,7 +320,7 @@ def quench_failing_at_1mm_s(monkeypatch):
             raise RuntimeError("no luck at 1 mm/s")
         return {"n_fragments": 2, "fragment_lengths_m": [0.1, 0.14], "C": None}
 
-    monkeypatch.setattr(rodbreak.protocols, "run_point", run_point)
+    monkeypatch.setattr(rodbreak.experiments.protocols, "run_point", run_point)
     sweep.load_task.cache_clear()
     yield
     sweep.load_task.cache_clear()
@@ -346,14 +346,14 @@ def test_a_lambda_the_rod_cannot_break_at_is_refused_before_any_point(capfd, tmp
     for point in ({"min_fragment_length": 0.13, "end_distance": 0.2}, {"protocol": "impact", "speed": 30.0,
                                                                        "min_fragment_length": 0.2}):
         with pytest.raises(ParameterError, match=r"min_fragment_length must be at most L / 2 = 0.12 m"):
-            rodbreak.protocols.validate_point(point)
+            rodbreak.experiments.protocols.validate_point(point)
 
 
 # --- workers that fit the machine ------------------------------------------------------------
 
 def test_workers_whose_memory_would_not_fit_are_refused_before_any_folder(capfd, tmp_path, monkeypatch):
-    from rodbreak import resources
-    from rodbreak.sweep.runner import WORKER_BYTES, workers_that_fit
+    from rodbreak.solvers import resources
+    from rodbreak.studies.sweep.runner import WORKER_BYTES, workers_that_fit
 
     monkeypatch.setattr(resources, "machine_memory", lambda: 8.0 * WORKER_BYTES)   # room for 4 workers
     config = write_config(tmp_path, '[grid]\nend_distance = ["19cm"]\n' + FAST)
@@ -369,14 +369,14 @@ def test_workers_whose_memory_would_not_fit_are_refused_before_any_folder(capfd,
 
 
 def test_a_sweep_begun_without_seeds_is_not_resumed_with_them_and_says_why(capfd, tmp_path):
-    from rodbreak.sweep.points import point_key
+    from rodbreak.studies.sweep.points import point_key
 
     config = write_config(tmp_path, '[grid]\nend_distance = ["19cm"]\n' + FAST)
     out = tmp_path / "out"
     unseeded = [{k: v for k, v in p.items() if k != "seed"} for p in sweep_points(
         {"grid": {"end_distance": ["19cm"]}, "fixed": {"fracture_model": "paper", "n_elements": 50}})]
     out.mkdir()
-    manifest = {"format": 1, "task": "rodbreak.protocols:run_point", "n_points": 1, "keys": [point_key(unseeded[0])],
+    manifest = {"format": 1, "task": "rodbreak.experiments.protocols:run_point", "n_points": 1, "keys": [point_key(unseeded[0])],
                 "points": unseeded}
     (out / "sweep.json").write_text(json.dumps(manifest))
     code, _, err = rodbreak_cli(capfd, "sweep", config, "--out", out, "--workers", "1")

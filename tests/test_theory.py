@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 import rodbreak as rb
-from rodbreak import theory
-from rodbreak.fracture import stress_profile
-from rodbreak.material import ParameterError
+from rodbreak.model import theory
+from rodbreak.model.fracture import stress_profile
+from rodbreak.model.material import ParameterError
 
 
 @pytest.fixture

@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 
 import rodbreak as rb
-from rodbreak import cascade, statics
-from rodbreak.cascade.experiments import FRACTURE_POINT_TOLERANCE, at_fracture, weakest_link_fracture
-from rodbreak.cascade.run import joint_strengths
-from rodbreak.fracture import fracture_candidates
-from rodbreak.protocols import Quench
-from rodbreak.strength import MAX_MODULUS, MAX_STRENGTH_DISORDER, MIN_MODULUS
+from rodbreak.solvers import cascade, statics
+from rodbreak.solvers.cascade.experiments import FRACTURE_POINT_TOLERANCE, at_fracture, weakest_link_fracture
+from rodbreak.solvers.cascade.run import joint_strengths
+from rodbreak.model.fracture import fracture_candidates
+from rodbreak.experiments.protocols import Quench
+from rodbreak.model.strength import MAX_MODULUS, MAX_STRENGTH_DISORDER, MIN_MODULUS
 
 from test_cli import rodbreak  # noqa: F401  (test_cli's fixture: rodbreak in this process)
 
@@ -70,7 +70,7 @@ def test_untwisted_elastica_shortcut_agrees_with_the_loading_ladder():
     strengths = drawn(5, weibull_modulus=6.0)
     breakable = np.where(fracture_candidates(rb.Rod.straight(MAT, N), LAM), strengths, np.inf)
     d, _ = statics.fracture_end_distance(MAT, SIGMA_C, 0.0, n_elements=N, strengths=breakable)
-    from rodbreak.statics import paths
+    from rodbreak.solvers.statics import paths
 
     ladder = paths._ladder_fracture(MAT, paths._WeakestLink(SIGMA_C, breakable), 0.0, "paper", N,
                                     0.05 * MAT.length, statics.LoadingLadders(1))

@@ -12,7 +12,7 @@ from collections.abc import Callable, Mapping
 def lazy_exports(package: str, origins: Mapping[str, str], submodules: Mapping[str, str] | None = None
                  ) -> tuple[Callable[[str], object], Callable[[], list]]:
     """A module __getattr__ and __dir__ for package: each name of origins (name -> module, relative
-    to package, e.g. '.rod') imported from its module on first use, each name of submodules (name ->
+    to package, e.g. '.rods.der.rod') imported from its module on first use, each name of submodules (name ->
     a module deeper in the package, e.g. 'io' -> '.output.io') that module, and any submodule by its name."""
     namespace = importlib.import_module(package).__dict__
     submodules = dict(submodules or {})

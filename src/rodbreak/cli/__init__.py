@@ -12,16 +12,16 @@ files, conversion to SI), option_names (the library's messages in the option nam
 stopping (what a stopped command says it saved), output (JSON or tables, on stdout), progress
 (what a command shows on stderr while it works), and the commands by what they run: experiment
 (run, shape), convergence (converge), bench (calibrate), studies (sweep, phase-diagram, quench,
-reproduce) and beyond (release, impact). A sweep's TOML config is read by rodbreak.sweep.config,
-output folders are written by rodbreak.io.folders, and work is planned by rodbreak.resources.
+reproduce) and beyond (release, impact). A sweep's TOML config is read by rodbreak.studies.sweep.config,
+output folders are written by rodbreak.output.io.folders, and work is planned by rodbreak.solvers.resources.
 """
 
 from ..lazy import lazy_exports
-from ..units import UserError
+from ..model.units import UserError
 from .entry import Options, app, main
 
 #: the names this package re-exports from its modules, imported on first use (rodbreak.lazy)
-_ORIGINS = {"sweep_points": "..sweep.config", "run_experiment": ".experiment", "write_run_outputs": ".experiment",
+_ORIGINS = {"sweep_points": "..studies.sweep.config", "run_experiment": ".experiment", "write_run_outputs": ".experiment",
             "emit": ".output",
             **dict.fromkeys(("CASCADE_SETTINGS", "CONVERGE_SETTINGS", "MATERIAL_SETTINGS", "RUN_SETTINGS",
                              "SHAPE_SETTINGS", "Setting", "convert", "load_config", "material_from", "model_from",

@@ -9,8 +9,8 @@ from typing import Optional
 
 import typer
 
-from ..material import ParameterError
-from ..units import UserError, parse_integer, shown
+from ..model.material import ParameterError
+from ..model.units import UserError, parse_integer, shown
 from .option_names import COMMON_OPTION_NAMES, named_options
 from .output import as_list, emit
 from .progress import Feedback, feedback_for, note_compiling
@@ -49,7 +49,7 @@ def converge(
 ) -> None:
     """One experiment at a ladder of meshes: pieces, crack times and positions, kappa_c and C,
     the change between successive levels, and a verdict."""
-    from ..convergence import converge_cascade
+    from ..experiments.convergence import converge_cascade
 
     settings = resolve(CONVERGE_SETTINGS, dict(
         twist=twist, end_distance=end_distance, critical_stress=critical_stress,
@@ -69,7 +69,7 @@ def converge(
     with named_options(CONVERGE_OPTION_NAMES):
         mat = material_from(settings)
     replay = settings["end-distance"] is not None
-    from .. import cascade  # noqa: F401  (its imports, numba's among them, before the clock starts)
+    from ..solvers import cascade  # noqa: F401  (its imports, numba's among them, before the clock starts)
 
     with feedback_for(ctx, as_json, delayed=True) as feedback:
         note_compiling(feedback)
@@ -106,7 +106,7 @@ def level_progress(feedback: Feedback, levels: list[int] | None):
 def parse_levels(levels: str | list | None) -> list[int] | None:
     """The element counts of a comma list ('100,200,400') or a list (a TOML array), or None (the
     default ladder): at least two increasing integers in [2, MAX_ELEMENTS]; UserError naming --levels."""
-    from ..resolution import MAX_ELEMENTS
+    from ..rods.der.resolution import MAX_ELEMENTS
 
     if levels is None:
         return None
@@ -144,7 +144,7 @@ def convergence_folder_rules(out: Path) -> dict:
 
 def check_convergence_folder(out: Path) -> None:
     """UserError, before any mesh runs, where --out cannot take the convergence files (io.folders)."""
-    from ..io.folders import check_output_folder
+    from ..output.io.folders import check_output_folder
 
     check_output_folder(out, CONVERGENCE_FILES, **convergence_folder_rules(out))
 
@@ -152,10 +152,10 @@ def check_convergence_folder(out: Path) -> None:
 def write_convergence(report, payload: dict, out: Path) -> list[str]:
     """convergence.csv, convergence.json (payload) and convergence.png into out, all or none
     (io.folders.output_folder); their paths."""
-    from .. import io
-    from ..convergence import plot_convergence
-    from ..io.folders import output_folder
-    from ..plots import save_figure
+    from ..output import io
+    from ..experiments.convergence import plot_convergence
+    from ..output.io.folders import output_folder
+    from ..output.plots import save_figure
 
     with output_folder(out, CONVERGENCE_FILES, **convergence_folder_rules(out)) as work:
         with io.atomic_write(work / "convergence.csv", "w") as fh:

@@ -21,10 +21,10 @@ from dataclasses import dataclass
 import typer
 from typer.core import TyperCommand, TyperGroup
 
-from ..io.files import no_space_left
-from ..material import ParameterError
-from ..units import UserError
-from . import beyond, bench, convergence, experiment, stopping, studies
+from ..output.io.files import no_space_left
+from ..model.material import ParameterError
+from ..model.units import UserError
+from . import release_impact as beyond, calibrate as bench, convergence, experiment, stopping, studies
 
 #: the global flag that shows tracebacks (and usage texts) on errors
 VERBOSE_FLAGS = ("--verbose", "-v")
@@ -146,7 +146,7 @@ def user_errors() -> tuple[type[Exception], ...]:
     dynamics' errors where those modules are loaded (where they are not, none of theirs was raised:
     importing them only to catch would cost --help 0.4 s)."""
     loaded = ((sys.modules.get(module), name) for module, name in
-              (("rodbreak.statics.problem", "StaticsError"), ("rodbreak.dynamics", "SimulationError")))
+              (("rodbreak.solvers.statics.problem", "StaticsError"), ("rodbreak.solvers.dynamics", "SimulationError")))
     return (UserError, ParameterError, *(getattr(module, name) for module, name in loaded if module is not None))
 
 

@@ -13,12 +13,12 @@ from typing import Optional
 
 import typer
 
-from ..units import UserError
+from ..model.units import UserError
 from .option_names import named_options
 from .output import as_list, emit
 from .progress import cascade_options, feedback_for, note_compiling
-from .settings import (CONFIG_HELP, JSON_HELP, RUN_SETTINGS, SHAPE_SETTINGS, api_settings, help_text, load_config,
-                       material_from, model_from, option, resolve, setting_options)
+from .settings import (CONFIG_HELP, JSON_HELP, RUN_SETTINGS, SHAPE_SETTINGS, api_settings, help_text,
+                       load_config, material_from, model_from, option, resolve, setting_options)
 from .stopping import saved_on_interrupt
 
 Opt = typer.Option
@@ -61,7 +61,7 @@ def run(
         raise UserError("--force is about the --output folder: give --output DIR as well")
     check_figure_path(figure)
     folder = check_run_output(output, movie, force, figure)
-    from .. import cascade  # noqa: F401  (its imports, numba's among them, before the clock starts)
+    from ..solvers import cascade  # noqa: F401  (its imports, numba's among them, before the clock starts)
 
     written = []  # the run's --output folder, once complete: what Ctrl-C then says is saved
     with saved_on_interrupt(lambda: f"the run's files are saved in {written[0]}" if written else None):
@@ -89,7 +89,7 @@ def check_figure_path(figure: Path | None) -> None:
     """UserError, before any work, unless --figure names a .png, .pdf or .svg file."""
     if figure is None:  # (no figure: no matplotlib, 0.5 s)
         return
-    from ..plots.drawing import FIGURE_SUFFIXES
+    from ..output.plots.drawing import FIGURE_SUFFIXES
 
     if Path(figure).suffix.lower() not in FIGURE_SUFFIXES:
         raise UserError(f"--figure must end in {', '.join(FIGURE_SUFFIXES[:-1])} or {FIGURE_SUFFIXES[-1]} "
@@ -105,7 +105,7 @@ def snapshots_path(figure: Path) -> Path:
 def write_run_figures(result, figure: Path) -> list[str]:
     """The cascade's history figure at figure and its snapshots beside it (each written
     atomically); their paths."""
-    from ..plots import plot_cascade_history, plot_cascade_snapshots, save_figure
+    from ..output.plots import plot_cascade_history, plot_cascade_snapshots, save_figure
 
     Path(figure).parent.mkdir(parents=True, exist_ok=True)
     paths = save_figure(plot_cascade_history(result), figure)
@@ -127,8 +127,8 @@ def run_experiment(settings: dict, progress: Callable[[float, float], None] | No
     """The cascade of the settings' experiment, the twist protocol's (experiments_registry: replay if
     end-distance is set, else predict); progress(time, duration) [s] is handed to the cascade loop
     (progress.cascade_options tells whether it takes one)."""
-    from ..experiments_registry import protocol_class
-    from ..protocols import PointSpec
+    from ..experiments.registry import protocol_class
+    from ..experiments.protocols import PointSpec
 
     with named_options():  # the material's own checks (critical_stress, min_fragment_length) name the options
         mat = material_from(settings)
@@ -169,7 +169,7 @@ def check_run_output(output: str | None, movie: bool, force: bool, figure: Path 
     """The --output folder, or None; UserError or OutputFolderError, before any work, where it may
     not be written (io.folders.check_output_folder: a file, or a folder holding files rodbreak did
     not write, without --force), the --figure files in it counted as the run's."""
-    from ..io.folders import check_output_folder
+    from ..output.io.folders import check_output_folder
 
     if output is None:
         return None
@@ -193,8 +193,8 @@ def write_run_outputs(result, settings: dict, folder: Path, movie: bool, *, forc
     They are written into a partial folder and go into folder only when all are complete
     (io.folders.output_folder: an interrupted or failed run leaves folder as it was, and never
     deletes a file rodbreak did not write). A full disk is an OSError (ENOSPC) naming the file."""
-    from .. import io
-    from ..io.folders import output_folder
+    from ..output import io
+    from ..output.io.folders import output_folder
 
     folder = Path(folder)
     drawn = figures_inside(figure, folder)
@@ -205,11 +205,11 @@ def write_run_outputs(result, settings: dict, folder: Path, movie: bool, *, forc
                                                                 attrs=attrs),
                "cascade.vtkhdf": lambda path: io.write_vtk_series(result, path)}
     if movie:
-        from ..movie import write_movie
+        from ..output.movie import write_movie
 
         writers.update({name: (lambda path: write_movie(result, path)) for name in MOVIE_FILES})
     if drawn:
-        from ..plots import plot_cascade_history, plot_cascade_snapshots, save_figure
+        from ..output.plots import plot_cascade_history, plot_cascade_snapshots, save_figure
 
         writers[drawn[0]] = lambda path: save_figure(plot_cascade_history(result), path)
         writers[drawn[1]] = lambda path: save_figure(plot_cascade_snapshots(result), path)
@@ -223,7 +223,7 @@ def write_output_file(write: Callable[[Path], object], path: Path, shown: Path) 
     """write(path), then for an .mp4 a check that ffmpeg finished it (io.files.mp4_complete); a full
     disk (in any library's words: io.files.no_space_left) is an OSError ENOSPC naming shown
     (where the file was to go), without the half-closed writers' own complaints."""
-    from ..io.files import mp4_complete, no_space_left, release_quietly
+    from ..output.io.files import mp4_complete, no_space_left, release_quietly
 
     try:
         write(path)
@@ -259,7 +259,7 @@ def shape(
     as_json: bool = Opt(False, "--json", metavar="", help=help_text(JSON_HELP)),
 ) -> None:
     """The equilibrium of a rod twisted by --twist with its ends --end-distance apart."""
-    from ..statics import equilibrium
+    from ..solvers.statics import equilibrium
 
     settings = resolve(SHAPE_SETTINGS, dict(
         end_distance=end_distance, twist=twist, elements=elements, material=material, length=length,
@@ -282,7 +282,7 @@ def shape(
                    f"{mat.critical_stress:.4g} Pa: a real rod would have broken before this shape",
                    err=True)
     if figure is not None:
-        from ..plots import plot_equilibrium, save_figure
+        from ..output.plots import plot_equilibrium, save_figure
 
         payload["files"] = [str(p) for p in as_list(save_figure(plot_equilibrium(eq), figure))]
     emit(payload, as_json, "rodbreak shape")
@@ -295,7 +295,7 @@ SHAPE_ENDS = ("hinged", "clamped", "pinned")
 def shape_boundary(ends: str, twist: float) -> tuple | None:
     """The boundary conditions of `shape --ends` (the stage at the end is turned by --twist in statics);
     UserError naming --ends for an unknown kind, or --twist for pinned ends, which leave the twist free."""
-    from ..boundary import Clamped, Pinned
+    from ..model.boundary import Clamped, Pinned
 
     if ends not in SHAPE_ENDS:
         raise UserError(f"--ends must be one of {', '.join(SHAPE_ENDS)}, got {ends!r}")
@@ -314,7 +314,7 @@ def shape_elements(material, elements: int | str) -> int:
     material's lambda (3 cm if it has none)."""
     if elements != "auto":
         return elements
-    from ..resolution import resolve as resolution
+    from ..rods.der.resolution import resolve as resolution
 
     lam = material.min_fragment_length if material.min_fragment_length is not None else 0.03
     return resolution(material, lam).n_elements

@@ -7,8 +7,8 @@ from __future__ import annotations
 from contextlib import contextmanager
 from typing import Iterator, Mapping
 
-from ..material import ParameterError
-from ..units import UserError
+from ..model.material import ParameterError
+from ..model.units import UserError
 
 #: the Python names of settings shared by the commands and the options that set them
 COMMON_OPTION_NAMES = {"sigma_c": "--critical-stress", "critical_stress": "--critical-stress",

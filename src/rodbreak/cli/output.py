@@ -10,7 +10,7 @@ import typer
 def emit(payload: dict, as_json: bool, title: str) -> None:
     """Print a result: JSON (machine-readable) or a readable table."""
     if as_json:
-        from ..io import json_ready
+        from ..output.io import json_ready
 
         typer.echo(json.dumps(json_ready(payload), allow_nan=False))
         return

@@ -5,7 +5,7 @@ per task, plus the last one and, after HEARTBEAT seconds of silence, a repeat. -
 shows none of them, and with --json there are no plain lines (stderr then carries only notes,
 warnings and errors, for the program that reads the JSON; a terminal still shows the bars).
 
-A sweep is followed through its folder (the records of its finished points, rodbreak.sweep.store),
+A sweep is followed through its folder (the records of its finished points, rodbreak.studies.sweep.store),
 so any sweep, local or on Dask, shows its progress; a run shows its stages once it has taken
 RUN_DELAY seconds.
 The first run after an install or an edit of the kernels says that numba compiles them
@@ -43,7 +43,7 @@ KERNEL_ENTRY_POINTS = ("internal_forces", "joint_measures", "update_frames", "as
 def kernel_entry_points() -> list:
     """The compiled functions a run calls from Python: the default rod model's loop (integrate)
     and its kernels named in KERNEL_ENTRY_POINTS."""
-    from .. import kernels
+    from ..rods.der import kernels
     from ..rods import rod_model
 
     return [rod_model().compiled().integrate, *(getattr(kernels, name) for name in KERNEL_ENTRY_POINTS)]
@@ -282,7 +282,7 @@ def cascade_options(feedback: Feedback) -> dict:
     (run_cascade takes progress=), else {}."""
     import inspect
 
-    from ..cascade import experiments
+    from ..solvers.cascade import experiments
 
     if feedback.enabled and "progress" in inspect.signature(experiments.run_cascade).parameters:
         return {"progress": cascade_progress(feedback)}
@@ -333,7 +333,7 @@ class SweepWatch:
 
     def count(self, folder: Path) -> tuple[int, int] | None:
         """(points with a record, points) of the sweep in folder; None before its manifest exists."""
-        from ..sweep import store
+        from ..studies.sweep import store
 
         manifest = folder / store.MANIFEST_NAME
         try:
@@ -357,7 +357,7 @@ class SweepWatch:
     def poll(self) -> None:
         """Show the sweeps running now (their folder holds the sweep's lock file), and the last
         line of those that ended since."""
-        from ..sweep import store
+        from ..studies.sweep import store
 
         for folder in self.folders():
             if (folder / store.LOCK_NAME).exists():

@@ -9,10 +9,10 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Optional
 
-from ..experiments_registry import SETTINGS, Setting
-from ..material import Material, preset
+from ..experiments.registry import SETTINGS, Setting
+from ..model.material import Material, preset
 from ..model.criteria import criteria_help
-from ..units import UserError, parse_integer, parse_setting
+from ..model.units import UserError, parse_integer, parse_setting
 
 try:  # Python >= 3.11
     import tomllib
@@ -244,7 +244,7 @@ def material_from(settings: dict) -> Material:
 
 def model_from(settings: dict):
     """The fracture model named by the settings."""
-    from ..fracture import fracture_model
+    from ..model.fracture import fracture_model
 
     return fracture_model(settings.get("fracture-model"), crack_speed=settings.get("crack-speed"),
                           incubation_time=settings.get("incubation-time"))

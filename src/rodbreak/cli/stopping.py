@@ -88,7 +88,7 @@ def saved_on_interrupt(say: Callable[[], str | None]) -> Iterator[None]:
 def saved_points(out: Path, patterns: Sequence[str] = (".",)) -> tuple[int, int, int]:
     """(points with a saved record, points, sweeps begun) of the sweeps in the folders under out
     that patterns name ('.': out itself, or globs such as 'sweep' or '*/sweep', as progress.SweepWatch)."""
-    from ..sweep import saved_points as sweep_points
+    from ..studies.sweep import saved_points as sweep_points
 
     done = total = begun = 0
     for pattern in patterns:

@@ -10,8 +10,8 @@ from typing import Optional
 
 import typer
 
-from ..material import ParameterError
-from ..units import UserError, parse_quantity, parse_range, shown
+from ..model.material import ParameterError
+from ..model.units import UserError, parse_quantity, parse_range, shown
 from .output import emit
 from .progress import SweepWatch, feedback_for, note_compiling
 from .settings import CASCADE_SETTINGS, JSON_HELP, help_text, integer_parser, load_config, typed_default
@@ -55,8 +55,8 @@ def sweep(
     The whole config is checked before any point runs (bad input: exit code 2).
     Points that failed give exit code 1, the table written: --retry-errors runs just those again.
     Ctrl-C (exit code 130) or SIGTERM (143) keeps the finished points: rerun the same command to resume."""
-    from ..sweep import run_sweep
-    from ..sweep.config import sweep_plan
+    from ..studies.sweep import run_sweep
+    from ..studies.sweep.config import sweep_plan
 
     folder = output_folder(out)
     points, point_bytes = sweep_plan(load_config(config))
@@ -64,7 +64,7 @@ def sweep(
     with saved_on_stop(folder), feedback_for(ctx, as_json) as feedback:
         note_compiling(feedback, scheduler)
         feedback.watch(SweepWatch(feedback, folder, "sweep"))
-        table = run_sweep("rodbreak.protocols:run_point", points, folder, workers=workers,
+        table = run_sweep("rodbreak.experiments.protocols:run_point", points, folder, workers=workers,
                           scheduler=scheduler, progress=False, retry_errors=retry_errors)
     emit(sweep_summary(table, folder), as_json, "rodbreak sweep")
     failed = table.loc[table["status"] == "error", "error"]
@@ -92,8 +92,8 @@ def check_where_options(workers: int | None, scheduler: str | None, point_bytes:
     """--workers (an integer >= 1, as many as fit with points of point_bytes each) and --scheduler
     (a Dask address that answers), checked before any output or folder: the workers to run
     (sweep.check_where)."""
-    from ..sweep import check_where
-    from ..sweep.cluster import SchedulerError
+    from ..studies.sweep import check_where
+    from ..studies.sweep.cluster import SchedulerError
 
     if workers is not None and workers < 1:
         raise UserError(f"--workers must be an integer >= 1 (1: in this process; default: all cores), got {workers}")
@@ -118,7 +118,7 @@ def option_checks(base: dict, options: Sequence[tuple[str, str, Sequence]]) -> N
     """Each option's values (the option as typed, the point setting it sets, its values in SI)
     checked as a sweep point reads them (protocols.validate_point) on base with the values of the
     options checked before it, before any folder or point: UserError naming the option."""
-    from ..protocols import validate_point
+    from ..experiments.protocols import validate_point
 
     known = dict(base)
     for option, setting, values in options:
@@ -137,7 +137,7 @@ def option_checks(base: dict, options: Sequence[tuple[str, str, Sequence]]) -> N
 
 def model_option(fracture_model: str) -> dict:
     """The sweep axes of --fracture-model (reproduce.model_axes), one value each; UserError naming it."""
-    from ..reproduce import model_axes
+    from ..studies.reproduce import model_axes
 
     try:
         return {name: values[0] for name, values in model_axes(fracture_model).items()}
@@ -184,7 +184,7 @@ def phase_diagram(
     as_json: bool = Opt(False, "--json", metavar="", help=help_text(JSON_HELP)),
 ) -> None:
     """Fragment number over (twist, kappa_c) with the Eq. 3 curve and the Eq. 7 line (Fig. 1e)."""
-    from ..reproduce import phase_diagram_experiment
+    from ..studies.reproduce import phase_diagram_experiment
 
     folder = output_folder(out)
     twists = parse_range(twist, "angle", "--twist")
@@ -230,7 +230,7 @@ def quench(
 ) -> None:
     """Quench scaling: smallest fragment and fragment number against speed with power-law fits
     (Fig. 2d,e); lambda(v) is the model's input, N(v) its prediction."""
-    from ..reproduce import quench_experiment
+    from ..studies.reproduce import quench_experiment
 
     folder = output_folder(out)
     velocities = parse_range(speeds, "speed", "--speeds")
@@ -258,9 +258,9 @@ def quench(
 
 def quench_movies(out: Path, speeds, material: str, fracture_model: str, feedback) -> list[str]:
     """One quench per speed [m/s] filmed into out/quench_<v>mm_s.mp4 (paper model: its 50 elements)."""
-    from ..material import preset
-    from ..movie import write_movie
-    from ..protocols import Quench
+    from ..model.material import preset
+    from ..output.movie import write_movie
+    from ..experiments.protocols import Quench
 
     n_elements = 50 if fracture_model == "paper" else "auto"
     files = []
@@ -285,7 +285,7 @@ def reproduce(
     as_json: bool = Opt(False, "--json", metavar="", help=help_text(JSON_HELP)),
 ) -> None:
     """The paper's figures: phase diagram, critical ellipse, cascades and movies, quench scaling."""
-    from ..reproduce import reproduce as run_all
+    from ..studies.reproduce import reproduce as run_all
 
     folder = output_folder(out)
     workers = check_where_options(workers, scheduler)
@@ -313,7 +313,7 @@ def reproduce(
 
 def at_least_one(name: str, value: int) -> int:
     """An integer option (a sample count) that must be >= 1 and at most sweep.MAX_POINTS."""
-    from ..sweep import MAX_POINTS
+    from ..studies.sweep import MAX_POINTS
 
     if value < 1:
         raise UserError(f"{name} must be an integer >= 1, got {value}")

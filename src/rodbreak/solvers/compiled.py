@@ -16,7 +16,7 @@ import sys
 import types
 from pathlib import Path
 
-from ..kernels.jit import inner_kernel, kernel
+from ..rods.jit import inner_kernel, kernel
 from ..model.criteria import MAX_CRITERIA, criteria
 from . import loop_template
 

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import kernels
+from ..rods.der import kernels
 from ..errors import ParameterError, require_positive
 
 #: vertex-steps of one call of the compiled loop (about 0.15 s of work)

@@ -22,7 +22,7 @@ import math
 import numpy as np
 from numba import prange
 
-from ..kernels.layout import STATUS_OK, STATUS_OPENED, STATUS_STOPPED
+from ..rods.layout import STATUS_OK, STATUS_OPENED, STATUS_STOPPED
 
 NO_FRACTURE = -1
 COH_END_STEP = 1

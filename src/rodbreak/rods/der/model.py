@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ... import kernels
+from . import kernels
 from ..base import RodModel, StaticsKernels, register_rod_model
 from .state import SAMPLES, STATE
 
@@ -29,7 +29,7 @@ class DiscreteElasticRod(RodModel):
                 "joint_measures_at": kernels.joint_measures_at}
 
     def kernel_sources(self) -> tuple[Path, ...]:
-        """The modules of rodbreak.kernels."""
+        """The modules of rodbreak.rods.der.kernels."""
         return tuple(sorted(Path(kernels.__file__).parent.glob("*.py")))
 
     def containers(self, rod) -> tuple:
@@ -43,7 +43,7 @@ class DiscreteElasticRod(RodModel):
 
     def stability_limit(self, material, n_elements: int) -> float:
         """Verlet stability limit [s] of N equal edges (resolution.stability_limit)."""
-        from ...resolution import stability_limit
+        from .resolution import stability_limit
 
         return stability_limit(material, n_elements)
 
@@ -51,7 +51,7 @@ class DiscreteElasticRod(RodModel):
                 fracture_model=None, warn: bool = True):
         """resolution.resolve: N resolving the fracture model's filter wavelength and lambda, dt a
         safe fraction of the Verlet limit."""
-        from ...resolution import resolve
+        from .resolution import resolve
 
         return resolve(material, min_fragment_length, n_elements, dt, fracture_model, warn)
 
