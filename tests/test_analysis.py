@@ -9,7 +9,7 @@ import pytest
 import rodbreak as rb
 from rodbreak.studies import analysis
 from rodbreak.model import theory
-from rodbreak.model.material import ParameterError
+from rodbreak.errors import ParameterError
 
 
 @pytest.fixture

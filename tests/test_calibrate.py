@@ -14,7 +14,7 @@ from scipy.special import ellipe, ellipk
 import rodbreak as rb
 from rodbreak.studies import calibrate as cal
 from rodbreak.solvers import statics
-from rodbreak.model.material import ParameterError
+from rodbreak.errors import ParameterError
 
 E, MU, R, RHO, G = 3.8e9, 1.46e9, 0.7e-3, 1500.0, 9.80665      # G: standard gravity [m/s^2]
 I = math.pi * R ** 4 / 4

@@ -10,7 +10,8 @@ from hypothesis import strategies as st
 from rodbreak.model.fracture import (CRITERIA, critical_curvature, criterion_code, criterion_name,
                                      stress_by_code, stress_paper, stress_principal, stress_profile,
                                      stress_von_mises, yield_twist_density)
-from rodbreak.model.material import Material, ParameterError, spaghetti
+from rodbreak.errors import ParameterError
+from rodbreak.model.material import Material, spaghetti
 
 SPAG = spaghetti()
 SIGMA_C = 1.9e7

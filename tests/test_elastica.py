@@ -8,7 +8,8 @@ from scipy.integrate import quad, solve_ivp
 
 from rodbreak.solvers.planar_elastica import (M_FIGURE_EIGHT, Elastica, solve_end_distance, solve_load,
                                               solve_max_curvature)
-from rodbreak.model.material import ParameterError, spaghetti
+from rodbreak.errors import ParameterError
+from rodbreak.model.material import spaghetti
 
 L = 0.24
 EI = spaghetti().bending_stiffness

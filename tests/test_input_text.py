@@ -16,7 +16,7 @@ from rodbreak import cli
 from rodbreak.cli.convergence import parse_levels
 from rodbreak.cli.settings import CONVERGE_SETTINGS, convert
 from rodbreak.studies.calibrate.tables import read_bench_table
-from rodbreak.model.material import ParameterError
+from rodbreak.errors import ParameterError
 from rodbreak.model.units import check_expression, parse_integer, parse_quantity, parse_range
 
 from test_inputs import assert_one_error_line

@@ -20,7 +20,7 @@ from hypothesis import strategies as st
 
 from rodbreak.studies import calibrate as cal
 from rodbreak import cli
-from rodbreak.model.material import ParameterError
+from rodbreak.errors import ParameterError
 from rodbreak.model.units import check_expression, parse_integer, parse_quantity
 
 #: hypothesis examples a property test draws: more in the slow set

@@ -13,7 +13,7 @@ import rodbreak as rb
 from rodbreak.solvers import history
 from rodbreak.output import io
 from rodbreak.solvers.cascade import FractureEvent, replay
-from rodbreak.model.material import ParameterError
+from rodbreak.errors import ParameterError
 from rodbreak.solvers.statics import equilibrium
 
 HISTORY = ("times", "positions", "twist", "curvature", "twist_density", "stress", "energies",

@@ -18,7 +18,7 @@ import pytest
 import rodbreak
 from rodbreak import cli
 from rodbreak.output import io
-from rodbreak.model.material import ParameterError
+from rodbreak.errors import ParameterError
 from rodbreak.studies.sweep import cluster, grid_points, run_sweep
 
 try:  # Python >= 3.11

@@ -11,7 +11,7 @@ from rodbreak.output import movie, plots
 from rodbreak.model import theory
 from rodbreak.solvers.cascade import replay
 from rodbreak.solvers.history import history_stress, open_cracks
-from rodbreak.model.material import ParameterError
+from rodbreak.errors import ParameterError
 from rodbreak.solvers.statics import equilibrium
 
 

@@ -17,7 +17,7 @@ import pytest
 import rodbreak as rb
 from rodbreak import cli
 from rodbreak.experiments import registry as registry
-from rodbreak.model.material import ParameterError
+from rodbreak.errors import ParameterError
 from rodbreak.model import criteria
 
 #: the paper's model and mesh with a short cascade: a run takes a fraction of a second

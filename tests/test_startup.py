@@ -81,7 +81,7 @@ def test_an_unknown_name_is_an_attribute_error_naming_it():
 
 def test_statics_and_dynamics_errors_are_the_users_once_loaded():
     from rodbreak.solvers.dynamics import SimulationError
-    from rodbreak.model.material import ParameterError
+    from rodbreak.errors import ParameterError
     from rodbreak.solvers.statics import StaticsError
     from rodbreak.model.units import UserError
 

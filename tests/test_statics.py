@@ -10,7 +10,7 @@ from rodbreak.model import fracture
 from rodbreak.solvers import statics
 from rodbreak.solvers.dynamics import elastic_state
 from rodbreak.solvers.planar_elastica import solve_end_distance, solve_max_curvature
-from rodbreak.model.material import ParameterError
+from rodbreak.errors import ParameterError
 from rodbreak.solvers.statics import StaticsError
 
 MAT = rb.spaghetti()

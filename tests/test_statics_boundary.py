@@ -27,7 +27,8 @@ from scipy.optimize import brentq
 from rodbreak import cli
 from rodbreak.model.boundary import Clamped, Free, Hinged, Pinned
 from rodbreak.solvers.planar_elastica import solve_end_distance, solve_load
-from rodbreak.model.material import ParameterError, spaghetti
+from rodbreak.errors import ParameterError
+from rodbreak.model.material import spaghetti
 from rodbreak.solvers.statics import boundary_conditions, equilibrium, lowest_eigenvalue, straight_equilibrium
 
 MAT = spaghetti()

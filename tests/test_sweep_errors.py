@@ -21,7 +21,7 @@ import pytest
 import rodbreak.experiments.protocols
 from rodbreak import cli
 from rodbreak.studies import sweep
-from rodbreak.model.material import ParameterError
+from rodbreak.errors import ParameterError
 
 #: a fast point: the paper's instantaneous model on the paper's 50 elements (about 20 ms)
 FAST = '[fixed]\nfracture_model = "paper"\nn_elements = 50\n'

@@ -17,7 +17,7 @@ import pytest
 import rodbreak.experiments.protocols
 import sweep_tasks  # noqa: F401  (tasks the sweeps here run, importable by name)
 from rodbreak.studies import reproduce, sweep
-from rodbreak.model.material import ParameterError
+from rodbreak.errors import ParameterError
 from rodbreak.studies.sweep import store
 from rodbreak.studies.sweep.config import TAIL, sweep_points
 from rodbreak.model.units import UserError

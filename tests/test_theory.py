@@ -8,7 +8,7 @@ import pytest
 import rodbreak as rb
 from rodbreak.model import theory
 from rodbreak.model.fracture import stress_profile
-from rodbreak.model.material import ParameterError
+from rodbreak.errors import ParameterError
 
 
 @pytest.fixture

@@ -18,7 +18,8 @@ if TYPE_CHECKING:  # the same names, imported for type checkers and the API docs
     from .experiments.protocols import Quench, Release, run_point
     from .experiments.registry import Protocol, Setting, register_protocol
     from .model.boundary import Clamped, Free, Hinged, Pinned
-    from .model.material import Material, ParameterError, preset, spaghetti
+    from .errors import ParameterError
+    from .model.material import Material, preset, spaghetti
     from .rods.der.rod import Rod
     from .solvers.cascade import CascadeResult, FractureEvent, predict, replay, run_cascade
     from .solvers.dynamics import DynamicsResult, SimulationError, simulate, simulate_many, stable_time_step
@@ -28,7 +29,8 @@ __version__ = "0.1.0"
 
 #: each public name and the module that defines it
 _ORIGINS = {
-    **dict.fromkeys(("Material", "ParameterError", "spaghetti", "preset"), ".model.material"),
+    **dict.fromkeys(("Material", "spaghetti", "preset"), ".model.material"),
+    "ParameterError": ".errors",
     "Rod": ".rods.der.rod",
     **dict.fromkeys(("Clamped", "Hinged", "Pinned", "Free"), ".model.boundary"),
     **dict.fromkeys(("simulate", "simulate_many", "SimulationError", "DynamicsResult", "stable_time_step"),

@@ -11,7 +11,8 @@ from typing import Optional
 
 import typer
 
-from ..model.material import ParameterError, preset
+from ..errors import ParameterError
+from ..model.material import preset
 from ..model.units import UserError, parse_quantity
 from .option_names import named_options
 from .output import emit

@@ -9,7 +9,7 @@ from typing import Optional
 
 import typer
 
-from ..model.material import ParameterError
+from ..errors import ParameterError
 from ..model.units import UserError, parse_integer, shown
 from .option_names import COMMON_OPTION_NAMES, named_options
 from .output import as_list, emit

@@ -22,7 +22,7 @@ import typer
 from typer.core import TyperCommand, TyperGroup
 
 from ..output.io.files import no_space_left
-from ..model.material import ParameterError
+from ..errors import ParameterError
 from ..model.units import UserError
 from . import release_impact as beyond, calibrate as bench, convergence, experiment, stopping, studies
 

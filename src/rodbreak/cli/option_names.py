@@ -7,7 +7,7 @@ from __future__ import annotations
 from contextlib import contextmanager
 from typing import Iterator, Mapping
 
-from ..model.material import ParameterError
+from ..errors import ParameterError
 from ..model.units import UserError
 
 #: the Python names of settings shared by the commands and the options that set them

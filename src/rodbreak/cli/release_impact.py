@@ -9,7 +9,8 @@ from typing import Optional
 
 import typer
 
-from ..model.material import ParameterError, preset
+from ..errors import ParameterError
+from ..model.material import preset
 from ..model.units import UserError, parse_quantity, parse_range
 from .experiment import check_figure_path
 from .option_names import COMMON_OPTION_NAMES
@@ -359,7 +360,7 @@ def _fragment_length_fit(table, speeds, out: Path):
 def _wavelength_fit(table):
     """The measured buckling wavelength's power law in V, None where fewer than 3 speeds have one."""
     from ..experiments.impact import impact_exponent
-    from ..model.material import ParameterError
+    from ..errors import ParameterError
 
     try:
         return impact_exponent(table, "measured_buckling_wavelength_m")

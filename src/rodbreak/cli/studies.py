@@ -10,7 +10,7 @@ from typing import Optional
 
 import typer
 
-from ..model.material import ParameterError
+from ..errors import ParameterError
 from ..model.units import UserError, parse_quantity, parse_range, shown
 from .output import emit
 from .progress import SweepWatch, feedback_for, note_compiling

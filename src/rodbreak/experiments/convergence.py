@@ -14,7 +14,7 @@ from typing import Callable
 
 import numpy as np
 
-from ..model.material import ParameterError
+from ..errors import ParameterError
 
 TIME_TOLERANCE = 0.05
 VALUE_TOLERANCE = 0.02

@@ -28,7 +28,8 @@ from ..solvers.cascade import CascadeResult, check_seed, run_cascade, shape_impe
 from ..solvers.cascade.run import CASCADE_WINDOW
 from .registry import PointContext, Protocol, Setting
 from ..model.fracture import critical_stress_value, fracture_model
-from ..model.material import Material, ParameterError, require_nonnegative, require_positive
+from ..errors import ParameterError, require_nonnegative, require_positive
+from ..model.material import Material
 from ..rods.der.resolution import (EDGES_PER_WAVELENGTH, MAX_ELEMENTS, ResolutionWarning, auto_time_step,
                                    parse_elements, resolve)
 from ..solvers.resources import RunPlan, cascade_plan, check_plan

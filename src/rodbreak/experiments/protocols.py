@@ -23,7 +23,8 @@ from .registry import (GROUPS, POINT_KINDS, SETTINGS, PointContext, Protocol, Se
                        protocol_class, protocol_names, register_protocol)
 from ..model.fracture import FractureModel, critical_stress_value, fracture_model
 from .impact import ImpactProtocol
-from ..model.material import Material, ParameterError, preset, require_nonnegative, require_positive
+from ..errors import ParameterError, require_nonnegative, require_positive
+from ..model.material import Material, preset
 from .release import Release, ReleaseProtocol, ReleaseResult
 from ..rods.der.resolution import parse_elements, resolve
 from ..solvers.resources import RunPlan, cascade_plan, check_plan, options_plan

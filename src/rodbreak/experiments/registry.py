@@ -16,7 +16,7 @@ import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, ClassVar
 
-from ..model.material import ParameterError
+from ..errors import ParameterError
 from ..model.criteria import criteria_help
 
 if TYPE_CHECKING:  # pragma: no cover

@@ -27,7 +27,8 @@ from ..solvers.cascade.run import CASCADE_WINDOW
 from ..solvers.dynamics import DynamicsResult
 from .registry import PointContext, Protocol, Setting
 from ..model.fracture import criterion_code, fracture_candidates, fracture_model, stress_profile
-from ..model.material import Material, ParameterError, require_positive
+from ..errors import ParameterError, require_positive
+from ..model.material import Material
 from ..rods.der.resolution import resolve
 from ..solvers.resources import RunPlan, cascade_plan, check_plan
 from ..rods.der.rod import Rod

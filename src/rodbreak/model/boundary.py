@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .material import ParameterError
+from ..errors import ParameterError
 from ..rods.der.rod import Rod, unit
 
 ENDS = ("start", "end")

@@ -13,7 +13,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass, replace
 
 import numpy as np
-from .material import Material, ParameterError, require_nonnegative, require_positive
+from ..errors import ParameterError, require_nonnegative, require_positive
+from .material import Material
 from .criteria import criterion as table_criterion
 from .criteria import criterion_code, criterion_name, criterion_names  # noqa: F401 (re-exported)
 from ..rods.base import rod_model

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .material import ParameterError, require_positive
+from ..errors import ParameterError, require_positive
 
 #: Weibull moduli accepted, [MIN_MODULUS, MAX_MODULUS]. Measured brittle solids lie between about
 #: 2 (chalk, porous ceramics) and 50 (fine glass fibres); below 1 a joint's failure rate would fall

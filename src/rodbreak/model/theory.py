@@ -13,7 +13,8 @@ import numpy as np
 from scipy.optimize import brentq
 
 from .fracture import critical_curvature, yield_twist_density
-from .material import Material, ParameterError, require_nonnegative, require_positive
+from ..errors import ParameterError, require_nonnegative, require_positive
+from .material import Material
 
 
 def twist_front_time(material: Material, distance: float) -> float:

@@ -19,7 +19,7 @@ from functools import lru_cache
 from io import BytesIO
 from typing import TYPE_CHECKING
 
-from .material import ParameterError
+from ..errors import ParameterError
 
 if TYPE_CHECKING:  # pint itself is imported where it is used (0.5 s with its registry)
     import pint

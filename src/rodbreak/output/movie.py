@@ -21,7 +21,7 @@ from matplotlib.figure import Figure
 
 from ..solvers.history import history_stress, material_of, open_cracks, sample_indices
 from .io import atomic_path
-from ..model.material import ParameterError
+from ..errors import ParameterError
 from .plots import (RADIUS_SCALE, DrawnRod, add_scale_bar, add_stress_colorbar, add_tube, bending_plane,
                     crack_marker_size, critical_stress_of, default_gap, default_snapshot_times, drawn_rod,
                     fragment_caption, new_figure, stress_norm, tube_width, update_tube)

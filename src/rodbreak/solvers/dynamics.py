@@ -16,7 +16,7 @@ import numpy as np
 from ..rods.der import kernels
 from ..model.boundary import Assembled, assemble
 from .history import ENERGY_NAMES, History  # noqa: F401
-from ..model.material import ParameterError, require_positive
+from ..errors import ParameterError, require_positive
 from .resources import HISTORY_LIMIT_BYTES, RunPlan, check_memory, check_plan, dynamics_plan  # noqa: F401
 from ..rods.der.rod import Rod
 from .driver import (CHUNK_VERTEX_STEPS, Driver, SimulationError, blow_up_message, chunk_steps, sample_steps)  # noqa: F401

@@ -8,7 +8,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model.material import Material, ParameterError
+from ..errors import ParameterError
+from ..model.material import Material
 from ..rods.der.state import SAMPLES
 
 ENERGY_NAMES = ("kinetic_translational", "kinetic_rotational", "stretch", "bend", "twist",

@@ -32,7 +32,7 @@ import numpy as np
 from scipy.optimize import brentq
 from scipy.special import ellipe, ellipj, ellipk, elliprd, elliprf
 
-from ..model.material import ParameterError, require_positive
+from ..errors import ParameterError, require_positive
 
 #: Largest parameter m used by the solvers (K(M_MAX) ~ 19.7, kappa_max L ~ 79).
 M_MAX = 1.0 - 2.0 ** -53

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .history import format_time
-from ..model.material import ParameterError
+from ..errors import ParameterError
 
 #: wall time of one step per vertex [s]: docs/scaling.png (benchmarks/bench_scaling.py, this
 #: project's machine) measures 33 us a step at 400 elements and 68 us at 800, 82-85 ns per
@@ -203,7 +203,7 @@ def options_plan(material, res, options: dict, model, min_fragment_length: float
     sample_interval and measure_C, with run_cascade's defaults), fracture model and lambda [m]."""
     from .cascade.run import run_cascade
     from ..model.fracture import fracture_model as make_fracture_model
-    from ..model.material import require_positive
+    from ..errors import require_positive
 
     defaults = run_cascade.__kwdefaults__
     duration = require_positive("duration", options.get("duration", defaults["duration"]), "s")

@@ -25,7 +25,8 @@ import pandas as pd
 from scipy.optimize import curve_fit
 
 from ..model.fracture import stress_profile
-from ..model.material import Material, ParameterError
+from ..errors import ParameterError
+from ..model.material import Material
 from ..model.theory import PAPER_C, binary_curvature_limit, critical_curve, yield_twist
 
 #: Default sector rays of Fig. 1f [rad]: n pi / 22 for n = 0..11 (12 rays, 11 sectors).

@@ -25,7 +25,8 @@ import pandas as pd
 from . import analysis
 from ..output import io
 from ..model import theory
-from ..model.material import ParameterError, preset, require_nonnegative
+from ..errors import ParameterError, require_nonnegative
+from ..model.material import preset
 from ..solvers.resources import CASCADE_WINDOW
 from ..model.theory import REFERENCE_SPEED
 from ..output.plots import (agreement_caption, plot_cascade_history, plot_cascade_snapshots,

@@ -17,7 +17,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import IO, Iterator
 
-from ...model.material import ParameterError
+from ...errors import ParameterError
 
 
 @contextmanager

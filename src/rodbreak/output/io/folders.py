@@ -29,7 +29,7 @@ from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from ...model.material import ParameterError
+from ...errors import ParameterError
 from .files import dump_json
 
 #: the record of the files rodbreak wrote into an output folder

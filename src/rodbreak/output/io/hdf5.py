@@ -13,7 +13,8 @@ import h5py
 import numpy as np
 
 from ...solvers.history import ENERGY_NAMES, History, material_of, result_arc_length
-from ...model.material import Material, ParameterError
+from ...errors import ParameterError
+from ...model.material import Material
 from ...rods.der.state import STATE
 
 from .files import atomic_hdf5

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from ...model.material import ParameterError
+from ...errors import ParameterError
 
 from .files import atomic_path
 

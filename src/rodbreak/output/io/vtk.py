@@ -27,7 +27,7 @@ import xml.etree.ElementTree as ET
 import numpy as np
 
 from ...solvers.history import history_stress, open_cracks, pieces_at, result_arc_length, sample_indices
-from ...model.material import ParameterError
+from ...errors import ParameterError
 from ...rods.der.state import SAMPLES
 
 from .files import atomic_hdf5, atomic_write

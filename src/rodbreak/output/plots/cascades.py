@@ -9,7 +9,7 @@ from matplotlib.transforms import blended_transform_factory
 
 from ...solvers.history import (ENERGY_NAMES, final_link_on, history_stress, material_of, nearest_samples,
                                 open_cracks, result_arc_length)
-from ...model.material import ParameterError
+from ...errors import ParameterError
 from ...model.theory import twist_dissipation_time
 
 from .drawing import (RADIUS_SCALE, STRESS_CMAP, DrawnRod, add_scale_bar, add_stress_colorbar, add_tube,

@@ -11,7 +11,8 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from ...model.fracture import CRITERIA, critical_curvature, criterion_name, stress_profile, yield_twist_density
-from ...model.material import Material, ParameterError
+from ...errors import ParameterError
+from ...model.material import Material
 
 from .drawing import new_figure
 

@@ -7,7 +7,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.ticker import FuncFormatter, LogLocator
 
-from ...model.material import ParameterError
+from ...errors import ParameterError
 
 from .drawing import new_figure
 

@@ -25,7 +25,8 @@ from dataclasses import dataclass
 
 
 from ...model.fracture import FractureModel, fracture_model
-from ...model.material import Material, ParameterError
+from ...errors import ParameterError
+from ...model.material import Material
 
 EDGES_PER_WAVELENGTH = 10
 EDGES_PER_LAMBDA = 20

@@ -9,7 +9,8 @@ from typing import ClassVar
 import numpy as np
 
 from . import kernels
-from ...model.material import Material, ParameterError
+from ...errors import ParameterError
+from ...model.material import Material
 from ..base import RodModel, rod_model
 from .state import STATE
 

@@ -10,7 +10,7 @@ from dataclasses import replace
 import numpy as np
 
 from ...model.fracture import FractureModel, critical_stress_value, fracture_candidates
-from ...model.material import ParameterError, require_nonnegative
+from ...errors import ParameterError, require_nonnegative
 from ...rods.der.resolution import resolve
 from ...rods.der.rod import Rod
 

@@ -17,7 +17,7 @@ from ..dynamics import check_time_step, impose_boundary_velocities
 from ...model.fracture import FractureModel, criterion_code, criterion_name, fracture_candidates, stress_profile
 from ...model.fracture import fracture_model as make_fracture_model
 from ..history import History, concatenate
-from ...model.material import ParameterError, require_nonnegative, require_positive
+from ...errors import ParameterError, require_nonnegative, require_positive
 from ...rods.der.resolution import auto_time_step
 from ..resources import CASCADE_WINDOW, COMPANION_HISTORY_BYTES, RunPlan, cascade_plan, check_plan, companion_every
 from ...rods.der.rod import Rod

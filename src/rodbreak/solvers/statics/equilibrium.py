@@ -13,7 +13,8 @@ from ...rods.der import kernels
 from ...model.boundary import assemble
 from ..planar_elastica import solve_end_distance
 from .hessian import BANDWIDTH, assemble_hessian, band_to_dense, deinterleave, n_dofs
-from ...model.material import Material, ParameterError
+from ...errors import ParameterError
+from ...model.material import Material
 from ...rods.der.rod import Rod, check_elements
 
 from .newton import MAX_ESCAPES, _BandedLU, _stable_equilibrium

@@ -12,7 +12,8 @@ from scipy.optimize import brentq
 
 from ...model import fracture
 from ..planar_elastica import solve_end_distance, solve_max_curvature
-from ...model.material import Material, ParameterError
+from ...errors import ParameterError
+from ...model.material import Material
 from ...rods.der.rod import Rod
 
 from .equilibrium import Equilibrium, _rod_from_initial, _snaps, _solve, end_distance_derivative, equilibrium

@@ -13,7 +13,8 @@ from ...model import fracture
 from ...rods.der import kernels
 from ...model.boundary import Assembled, Hinged, assemble, end_vertices
 from .hessian import BANDWIDTH, assemble_hessian, eliminate_dofs, interleave, n_dofs
-from ...model.material import Material, ParameterError
+from ...errors import ParameterError
+from ...model.material import Material
 from ...rods.der.rod import Rod
 
 

@@ -14,7 +14,7 @@ import numpy as np
 from scipy.optimize import curve_fit
 from uncertainties import UFloat
 
-from ...model.material import ParameterError, require_positive
+from ...errors import ParameterError, require_positive
 from .checks import positive_array, same_size, sample_stderr
 from .estimates import RADIUS_SOURCE, Estimate, as_estimate, independent, named_source, relative, with_error
 

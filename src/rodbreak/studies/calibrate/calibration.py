@@ -7,7 +7,8 @@ from dataclasses import dataclass
 import pandas as pd
 from uncertainties import umath
 
-from ...model.material import Material, ParameterError
+from ...errors import ParameterError
+from ...model.material import Material
 from .bench import modulus_estimate, poisson_ratio_from_moduli
 from .damping import critical_damping_ratio
 from .estimates import Estimate, as_estimate, relative

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...model.material import ParameterError
+from ...errors import ParameterError
 
 
 def positive_array(name: str, values, unit: str) -> np.ndarray:

@@ -10,7 +10,7 @@ from scipy.optimize import curve_fit
 from scipy.signal import find_peaks
 from uncertainties import umath
 
-from ...model.material import ParameterError, require_nonnegative, require_positive
+from ...errors import ParameterError, require_nonnegative, require_positive
 from .bench import modulus_estimate
 from .checks import finite_array, same_size, sample_stderr
 from .estimates import Estimate, as_estimate, fit_quantities

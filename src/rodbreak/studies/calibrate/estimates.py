@@ -18,7 +18,7 @@ from typing import Sequence
 import numpy as np
 from uncertainties import UFloat, correlated_values, covariance_matrix, ufloat
 
-from ...model.material import ParameterError, require_nonnegative
+from ...errors import ParameterError, require_nonnegative
 
 RADIUS_SOURCE = "radius"            # error-source name of a caliper radius given as a float
 

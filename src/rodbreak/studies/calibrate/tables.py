@@ -11,7 +11,7 @@ import numpy as np
 import pandas as pd
 import pint
 
-from ...model.material import ParameterError
+from ...errors import ParameterError
 from ...model.units import check_expression, registry
 from .bench import (STANDARD_GRAVITY, BucklingFit, PendulumFit, density_from_weighing, radius_from_diameters,
                     shear_modulus_from_pendulum, youngs_modulus_from_buckling)

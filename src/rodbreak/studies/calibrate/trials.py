@@ -7,7 +7,8 @@ import math
 import numpy as np
 import pandas as pd
 
-from ...model.material import Material, ParameterError
+from ...errors import ParameterError
+from ...model.material import Material
 from ...solvers.statics import LoadingLadders, StaticsError, loaded_equilibrium
 from .checks import finite_array, same_size
 from .tables import read_bench_table

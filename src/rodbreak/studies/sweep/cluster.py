@@ -18,7 +18,7 @@ import uuid
 from collections.abc import Iterator
 from typing import Any
 
-from ...model.material import ParameterError
+from ...errors import ParameterError
 from .local import OnRecord
 from .tasks import crash_record, execute
 

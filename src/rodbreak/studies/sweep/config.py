@@ -14,7 +14,7 @@ import json
 import math
 
 from ...experiments.registry import point_kinds, protocol_names
-from ...model.material import ParameterError
+from ...errors import ParameterError
 from ...experiments.protocols import MATERIAL_KEYS, point_spec, validate_point
 from ...model.units import DIMENSIONS, PLAIN_KINDS, UserError, parse_quantity, parse_range, parse_setting, shown
 from .points import check_distribution, check_point_count, ensemble_points, grid_points

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from ...model.material import ParameterError
+from ...errors import ParameterError
 
 META_KEYS = ("index", "sample")
 DISTRIBUTIONS = ("normal", "lognormal", "uniform", "weibull", "fixed")

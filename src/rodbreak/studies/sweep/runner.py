@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from ...model.material import ParameterError
+from ...errors import ParameterError
 from . import store
 from .cluster import SCHEDULER_TIMEOUT, check_scheduler, probe_scheduler, run_dask
 from .local import default_workers, run_inline, run_local

@@ -48,7 +48,7 @@ from typing import Any
 import pandas as pd
 from filelock import FileLock, Timeout
 
-from ...model.material import ParameterError
+from ...errors import ParameterError
 from .points import point_key
 from .tasks import Record
 

@@ -15,7 +15,7 @@ from collections.abc import Callable, Mapping
 from functools import lru_cache
 from typing import Any
 
-from ...model.material import ParameterError
+from ...errors import ParameterError
 from .points import plain
 
 Task = Callable[[dict], dict]
