@@ -380,11 +380,7 @@ def _solve(rod: Rod, end_distance: float, twist: float, tol: float, max_iter: in
 
 def _store(rod: Rod, state: _State) -> None:
     """Write a solver state into the rod (positions, twist, frames), velocities untouched."""
-    rod.positions[:] = state.x
-    rod.twist[:] = state.theta
-    rod.d1[:] = state.d1
-    rod.tangents[:] = state.tangent
-    rod.reference_twist[:] = state.ref_twist
+    state.store(rod)
     rod.update_frames()
 
 

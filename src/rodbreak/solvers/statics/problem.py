@@ -12,10 +12,12 @@ import numpy as np
 from ...model import fracture
 from ...rods.der import kernels
 from ...model.boundary import Assembled, Hinged, assemble, end_vertices
-from .hessian import BANDWIDTH, assemble_hessian, eliminate_dofs, interleave, n_dofs
+from .hessian import eliminate_dofs, interleave, n_dofs
 from ...errors import ParameterError
 from ...model.material import Material
+from ...rods.base import StaticsKernels
 from ...rods.der.rod import Rod
+from ...rods.der.state import STATE
 
 
 DEFAULT_ELEMENTS = 50
@@ -206,36 +208,43 @@ def _end_load(rod: Rod, fixed: np.ndarray, end_load: float | None) -> float | No
     return load
 
 
-@dataclass
-class _State:
-    """Positions (M, 3) [m], twist angles (M-1,) [rad] and the frames transported with them."""
+#: the arrays statics moves and carries: the state fields the rod model's geometry container takes,
+#: but those a problem fixes (which links are edges, their rest lengths), by their kernel names
+STATE_FIELDS = tuple(f for f in STATE.in_container("geometry") if f.name not in ("link_on", "rest_lengths"))
 
-    x: np.ndarray
-    theta: np.ndarray
-    d1: np.ndarray
-    tangent: np.ndarray
-    length: np.ndarray
-    kb: np.ndarray
-    ref_twist: np.ndarray
+
+class _StateMethods:
+    """What statics does with a state (the fields: _State)."""
 
     @classmethod
     def of_rod(cls, rod: Rod) -> "_State":
         """Copy of a rod's state arrays."""
-        return cls(rod.positions.copy(), rod.twist.copy(), rod.d1.copy(), rod.tangents.copy(),
-                   rod.edge_lengths.copy(), rod.curvature_binormal.copy(), rod.reference_twist.copy())
+        return cls(**{f.kernel: getattr(rod, f.name).copy() for f in STATE_FIELDS})
+
+    def store(self, rod: Rod) -> None:
+        """Write the state into a rod's arrays (the derived ones, recomputed by update_frames, left out)."""
+        for f in STATE_FIELDS:
+            if not f.derived:
+                getattr(rod, f.name)[...] = getattr(self, f.kernel)
 
     def geometry(self, link_on: np.ndarray, rest_length: np.ndarray) -> kernels.Geometry:
         """The state as the compiled code reads it (its own arrays)."""
-        return kernels.frames_of(self.x, self.theta, self.d1, self.tangent, self.length, self.kb,
-                                 self.ref_twist, link_on, rest_length)
+        return kernels.frames_of(**vars(self), link_on=link_on, rest_length=rest_length)
 
     def moved(self, dx: np.ndarray, dtheta: np.ndarray, link_on: np.ndarray,
               rest_length: np.ndarray) -> "_State":
         """A new state moved by dx (M, 3) [m], dtheta (M-1,) [rad], frames time-parallel transported."""
-        new = _State(self.x + dx, self.theta + dtheta, self.d1.copy(), self.tangent.copy(),
-                     self.length.copy(), self.kb.copy(), self.ref_twist.copy())
+        new = _State(**{name: value.copy() for name, value in vars(self).items()})
+        new.x, new.theta = self.x + dx, self.theta + dtheta
         kernels.update_frames(new.geometry(link_on, rest_length))
         return new
+
+
+#: positions x (M, 3) [m], twist angles theta (M-1,) [rad] and the frames transported with them
+#: (d1, tangent, length, kb, ref_twist): the fields STATE_FIELDS, by their kernel names
+_State = dataclasses.make_dataclass("_State", [(f.kernel, np.ndarray) for f in STATE_FIELDS],
+                                    bases=(_StateMethods,))
+_State.__module__ = __name__
 
 
 #: problems kept by _Problem.build, oldest dropped first
@@ -258,13 +267,14 @@ class _Problem:
     energy_scale: float       # EI / L [J]
     roundoff: float           # dimensionless residual float64 roundoff of the stretch forces allows
     load: float | None = None  # dead compressive load [N] on the last vertex along -x (a Free end), or None
+    solver: StaticsKernels | None = None  # the rod model's energy, gradient and Hessian (RodModel.statics)
 
     @classmethod
     def build(cls, rod: Rod, boundary: tuple, end_load: float | None = None) -> "_Problem":
         """The problem for a rod (its material, rest lengths) under the given boundary conditions
         (held DOFs from their constraints, stages from their stages) and dead end load [N];
         the last few are kept (a loading path solves dozens of equilibria of one problem)."""
-        key = (rod.material, tuple(boundary), rod.rest_lengths.tobytes(), rod.link_on.tobytes(),
+        key = (rod.model.name, rod.material, tuple(boundary), rod.rest_lengths.tobytes(), rod.link_on.tobytes(),
                _gauge_key(rod))
         if end_load is not None:
             key += (float(end_load),)
@@ -297,15 +307,16 @@ class _Problem:
         return cls(mat, rod.link_on.copy(), rod.rest_lengths.copy(),
                    np.array([mat.stretch_stiffness, ei, mat.twist_stiffness]),
                    kernels.stages_only(bc.stage_link, bc.stage_axis, bc.stage_angle, bc.stage_sign),
-                   fixed, scale, size, ei / length, roundoff_residual(mat, rod.n_links), load)
+                   fixed, scale, size, ei / length, roundoff_residual(mat, rod.n_links), load,
+                   rod.model.statics())
 
     def evaluate(self, state: _State) -> tuple[float, np.ndarray, np.ndarray]:
         """(energy [J], gradient over DOFs with fixed ones zeroed (4M-1,), vertex forces (M, 3) [N])."""
         force = np.zeros_like(state.x)
         torque = np.zeros_like(state.theta)
         energy = np.zeros(kernels.N_ENERGY)
-        kernels.internal_forces(state.geometry(self.link_on, self.rest_length), self.stiffness,
-                                self.stages, force, torque, energy)
+        self.solver.internal_forces(state.geometry(self.link_on, self.rest_length), self.stiffness,
+                                    self.stages, force, torque, energy)
         gradient = np.empty(n_dofs(state.x.shape[0]))
         interleave(-force, -torque, gradient)
         total = float(energy[2:5].sum())
@@ -318,9 +329,9 @@ class _Problem:
 
     def hessian(self, state: _State) -> np.ndarray:
         """Banded Hessian (2 BANDWIDTH + 1, 4M-1) with the fixed DOFs eliminated (identity rows and columns)."""
-        band = np.empty((2 * BANDWIDTH + 1, n_dofs(state.x.shape[0])))
-        assemble_hessian(state.geometry(self.link_on, self.rest_length), self.stiffness,
-                         self.stages.stage_link, band)
+        band = np.empty((2 * self.solver.bandwidth + 1, n_dofs(state.x.shape[0])))
+        self.solver.assemble_hessian(state.geometry(self.link_on, self.rest_length), self.stiffness,
+                                     self.stages.stage_link, band)
         eliminate_dofs(band, self.fixed)
         return band
 
