@@ -100,11 +100,6 @@ class StateSchema:
         """The rod object's dataclass annotations of the non-derived fields (np.ndarray each)."""
         return {name: "np.ndarray" for name in self.names(derived=False)}
 
-    def zeros(self, n_vertices: int) -> dict[str, np.ndarray]:
-        """Zeroed arrays of every field for a rod of n_vertices."""
-        return {f.name: np.zeros(f.shape(n_vertices), dtype=np.bool_ if f.dtype == "bool" else float)
-                for f in self.fields}
-
     def check(self, arrays: dict[str, np.ndarray], n_vertices: int) -> None:
         """ParameterError naming the first array whose shape or kind is not its field's."""
         for f in self.fields:

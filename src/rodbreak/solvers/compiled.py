@@ -61,11 +61,20 @@ def loop_tag(model) -> str:
     return f"{model.name}_{digest.hexdigest()[:12]}"
 
 
+#: the built loops by (model, the criteria table's names and stress functions): the fast path of build
+_BY_TABLE: dict[tuple, types.ModuleType] = {}
+
+
 def build(model) -> types.ModuleType:
     """The module of compiled loop functions (loop_template.COMPILED) of a rod model with the
-    current criteria table, built once per process and tag."""
+    current criteria table, built once per process and tag (every call of the loop asks for it:
+    a dictionary lookup once built)."""
+    table = (type(model), model.name, tuple((c.name, c.stress_squared) for c in criteria()))
+    if table in _BY_TABLE:
+        return _BY_TABLE[table]
     tag = loop_tag(model)
     if tag in _BUILT:
+        _BY_TABLE[table] = _BUILT[tag]
         return _BUILT[tag]
     name = f"{__name__}.loop_{tag}"
     module = types.ModuleType(name, f"The time loop of rod model {model.name!r} (built by {__name__}).")
@@ -84,5 +93,5 @@ def build(model) -> types.ModuleType:
     for code in range(MAX_CRITERIA):  # (compiled on first call: every name is bound by then)
         namespace[f"criterion_{code}"] = (compiled_criterion(table[code].stress_squared) if code < len(table)
                                           else namespace["no_criterion"])
-    _BUILT[tag] = module
+    _BUILT[tag] = _BY_TABLE[table] = module
     return module

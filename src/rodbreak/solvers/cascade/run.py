@@ -354,7 +354,7 @@ class _CascadeRun:
 
 
 def run_cascade(rod: Rod, boundary, sigma_c, min_fragment_length: float, *,
-                criterion: str = "paper", duration: float = 2e-3, dt: float | None = None,
+                criterion: str = "paper", duration: float = CASCADE_WINDOW, dt: float | None = None,
                 sample_interval: float | None = 1e-5, freeze_fragments: bool = True,
                 strength_disorder: float = 0.0, seed: int | None = None, stop_when_done: bool = True,
                 fracture_model: "str | FractureModel | None" = None,
