@@ -58,6 +58,16 @@ def _fixed_vertex(vertex: int, velocity: np.ndarray) -> list[Constraint]:
     return [Constraint(vertex, e, float(velocity @ e)) for e in np.eye(3)]
 
 
+def _twist_stage(end, rod: Rod) -> list[Stage]:
+    """The stage gripping the twist of an end's edge at end.twist_angle + end.twist_rate t about
+    end.axis (a Pinned or Hinged end); none where twist_angle is None (the twist free)."""
+    if end.twist_angle is None:
+        return []
+    _, _, link = end_vertices(rod, end.end)
+    return [Stage(link, unit(end.axis), float(end.twist_angle), float(end.twist_rate),
+                  1.0 if end.end == "start" else -1.0)]
+
+
 @dataclass(frozen=True)
 class Free:
     """A free end: no force, no moment, twist free."""
@@ -94,11 +104,7 @@ class Pinned:
 
     def stages(self, rod: Rod) -> list[Stage]:
         """No stage (twist free), unless twist_angle is given."""
-        if self.twist_angle is None:
-            return []
-        _, _, link = end_vertices(rod, self.end)
-        return [Stage(link, unit(self.axis), float(self.twist_angle), float(self.twist_rate),
-                      1.0 if self.end == "start" else -1.0)]
+        return _twist_stage(self, rod)
 
 
 @dataclass(frozen=True)
@@ -123,11 +129,7 @@ class Hinged:
 
     def stages(self, rod: Rod) -> list[Stage]:
         """The rotary stage, unless the twist is left free."""
-        if self.twist_angle is None:
-            return []
-        _, _, link = end_vertices(rod, self.end)
-        return [Stage(link, unit(self.axis), float(self.twist_angle), float(self.twist_rate),
-                      1.0 if self.end == "start" else -1.0)]
+        return _twist_stage(self, rod)
 
 
 @dataclass(frozen=True)
