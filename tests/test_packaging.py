@@ -161,7 +161,7 @@ def test_formats_page_names_every_stored_field():
               + ["events", "material/", "settings/", "final/", "initial/", "columns", "units"])
     summary_keys = ["n_fragments", "fragment_lengths_m", "late_fractures", "cascade_window_s", "kappa_c_per_m",
                     "sigma_c_pa", "C_peak", "min_fragment_length_m", "end_distance_m", "twist_rad",
-                    "shape_relaxation_m", *rodbreak.solvers.cascade.RESOLUTION_KEYS]
+                    "shape_relaxation_m", *rodbreak.cascade.RESOLUTION_KEYS]
     undocumented = sorted({f for f in fields + summary_keys if f"`{f}`" not in text})
     assert not undocumented, f"docs/formats.md does not name {undocumented}"
     assert f"`{io.FORMAT}`" in text or f'"{io.FORMAT}"' in text

@@ -28,7 +28,7 @@ Opt = typer.Option
 RUN_OPTIONS = ("twist", "end-distance", "critical-stress", "min-fragment-length", "elements", "fracture-model",
                "crack-speed", "incubation-time", "material", "length", "radius", "density", "youngs-modulus",
                "poisson-ratio", "twist-damping", "criterion", "seed", "strength-disorder", "weibull-modulus",
-               "shape-disorder", "duration", "cascade-window", "dt", "sample-interval", "free-fragments")
+               "shape-disorder", "duration", "cascade-window", "dt", "sample-interval", "free-fragments", "rod-model")
 
 
 @setting_options(RUN_SETTINGS, RUN_OPTIONS, flags={"free-fragments": ("--free-fragments/--frozen-fragments",)})
@@ -144,7 +144,7 @@ def run_experiment(settings: dict, progress: Callable[[float, float], None] | No
 
 #: the settings of `rodbreak run` that go to the cascade (run_cascade's options) as they are
 RUN_CASCADE_OPTIONS = ("duration", "cascade_window", "dt", "sample_interval", "seed", "strength_disorder",
-                       "weibull_modulus", "shape_disorder")
+                       "weibull_modulus", "shape_disorder", "rod_model")
 
 
 #: the files of a run's --output folder, and those written with --movie

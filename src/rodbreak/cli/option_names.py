@@ -22,7 +22,7 @@ COMMON_OPTION_NAMES = {"sigma_c": "--critical-stress", "critical_stress": "--cri
                        "poisson_ratio": "--poisson-ratio", "twist_damping": "--twist-damping",
                        "dt": "--dt", "sample_interval": "--sample-interval", "seed": "--seed",
                        "strength_disorder": "--strength-disorder", "weibull_modulus": "--weibull-modulus",
-                       "shape_disorder": "--shape-disorder"}
+                       "shape_disorder": "--shape-disorder", "rod_model": "--rod-model"}
 
 
 def option_message(text: str, names: Mapping[str, str]) -> str | None:

@@ -62,7 +62,7 @@ MATERIAL_SETTINGS = options_of("material", *PRESET_SHOWN,
 
 CASCADE_SETTINGS = options_of("n_elements", "fracture_model", "crack_speed", "incubation_time", "criterion", "seed",
                               "strength_disorder", "weibull_modulus", "shape_disorder", "duration",
-                              "cascade_window", "dt", "sample_interval", "free_fragments")
+                              "cascade_window", "dt", "sample_interval", "free_fragments", "rod_model")
 
 
 def typed_default(option: str) -> str:

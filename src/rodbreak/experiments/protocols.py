@@ -214,6 +214,7 @@ def point_spec(params: dict) -> PointSpec:
 
 def _cascade_options(params: dict) -> dict:
     """run_cascade's options among params (CASCADE_KEYS and seed, taken out of params), checked."""
+    from ..rods.base import check_rod_model
     from ..solvers.cascade import check_seed
 
     options = {k: params.pop(k) for k in CASCADE_KEYS if k in params}
@@ -222,6 +223,8 @@ def _cascade_options(params: dict) -> dict:
     require_nonnegative("shape_disorder", options.get("shape_disorder", default("shape_disorder")))
     check_strength_options(options.get("strength_disorder", default("strength_disorder")),
                            options.get("weibull_modulus"))
+    if "rod_model" in options:
+        check_rod_model(options["rod_model"])
     if not isinstance(options.get("freeze_fragments", True), (bool, np.bool_)):
         raise ParameterError(f"freeze_fragments must be true or false, got {options['freeze_fragments']!r}")
     seed = params.pop("seed", None)
@@ -256,7 +259,8 @@ def cascade_point_summary(result: CascadeResult) -> dict:
             "late_fractures_s": [e.time for e in result.late_fractures],
             "n_elements": result.settings.get("n_elements"), "dt_s": result.settings.get("dt_s"),
             "edges_per_lambda": result.settings.get("edges_per_lambda"),
-            "fracture_model": result.settings.get("fracture_model")}
+            "fracture_model": result.settings.get("fracture_model"),
+            "rod_model": result.settings.get("rod_model")}
 
 
 class TwistProtocol(Protocol):

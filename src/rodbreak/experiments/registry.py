@@ -167,6 +167,10 @@ def _declare_generic() -> None:
                                   "equilibrium before the fracture test, e.g. 0.1mm", "0 m"),
         "freeze_fragments": Setting("bool", True, "freeze broken-off fragments where they broke off (false: "
                                     "let them move)"),
+        "rod_model": Setting("str", "kirchhoff", "rod model: kirchhoff (the paper's discrete elastic rod: "
+                             "unshearable, no rotary inertia of bending) or cosserat (shear, extension and "
+                             "rotary inertia: a Timoshenko rod), each at its own converged mesh and stable step",
+                             metavar="MODEL"),
     }.items():
         declare_setting(name, spec, "cascade")
     declare_setting("sample_interval", Setting("time", 1e-5, "time between two samples of the history, e.g. 50us",

@@ -322,3 +322,127 @@ def buckling_wavelength(material: Material, load) -> np.ndarray:
 def buckling_growth_rate(material: Material, load) -> np.ndarray:
     """Growth rate P / (2 sqrt(EI rho A)) [1/s] of the fastest buckling mode under axial force P [N]."""
     return np.asarray(load, dtype=float) / (2.0 * math.sqrt(material.bending_stiffness * material.mass_per_length))
+
+
+# =======================================================================================
+# Timoshenko beams (Timoshenko, Phil. Mag. 41, 744, 1921; Graff, Wave Motion in Elastic Solids,
+# 1975, sec. 3.4; Han, Benaroya and Wei, J. Sound Vib. 225, 935, 1999).
+#
+# With shear stiffness alpha G A and rotary inertia rho I, the deflection w and the section's
+# rotation psi obey rho A w_tt = alpha G A (w'' - psi') and rho I psi_tt = E I psi'' +
+# alpha G A (w' - psi). A plane wave of wavenumber k has Omega = omega^2 on the roots of
+#     a Omega^2 - b Omega + c = 0,  a = rho I / (alpha G A),  b = 1 + k^2 (I / A) (1 + E / (alpha G)),
+#     c = (E I / rho A) k^4,
+# whose discriminant is b^2 - 4 a c = 1 + 2 s k^2 + (I / A)^2 (1 - E / (alpha G))^2 k^4 > 0 with
+# s = (I / A) (1 + E / (alpha G)). Branch 1 (flexural) starts as Euler-Bernoulli's k^2 sqrt(EI / rho A)
+# and its speeds tend to the shear speed sqrt(alpha G / rho); branch 2 (shear) starts at the cut-off
+# sqrt(alpha G A / (rho I)) and tends to the bar speed sqrt(E / rho). Between pinned ends (w = 0,
+# E I psi' = 0) the modes are w = sin(n pi x / L), psi = cos(n pi x / L) exactly, so the frequency
+# equation is the dispersion relation at k_n = n pi / L on both branches.
+# =======================================================================================
+
+
+def timoshenko_shear_coefficient(poisson_ratio: float) -> float:
+    """Shear coefficient alpha = 6 (1 + nu) / (7 + 6 nu) of a solid circular section (0.886 at nu = 0.3)."""
+    nu = float(poisson_ratio)
+    if not math.isfinite(nu) or not (-1.0 < nu <= 0.5):
+        raise ParameterError(f"poisson_ratio must be in (-1, 0.5], got {poisson_ratio!r}")
+    return 6.0 * (1.0 + nu) / (7.0 + 6.0 * nu)
+
+
+def _shear_stiffness(material: Material, shear_coefficient: float | None) -> float:
+    """alpha G A [N], alpha the circular section's unless given."""
+    alpha = (timoshenko_shear_coefficient(material.poisson_ratio) if shear_coefficient is None
+             else require_positive("shear_coefficient", shear_coefficient))
+    return alpha * material.shear_modulus * material.area
+
+
+def _wavenumbers(wavenumber) -> np.ndarray:
+    """k as a float array; ParameterError unless all finite and >= 0."""
+    k = _finite_array("wavenumber", wavenumber, "1/m")
+    if np.any(k < 0.0):
+        raise ParameterError(f"wavenumber must be >= 0 1/m, got {wavenumber!r}")
+    return k
+
+
+def _require_branch(branch: int) -> int:
+    """branch as an int; ParameterError unless 1 (flexural) or 2 (shear)."""
+    if branch not in (1, 2):
+        raise ParameterError(f"branch must be 1 (flexural) or 2 (shear), got {branch!r}")
+    return int(branch)
+
+
+def _timoshenko_roots(k: np.ndarray, material: Material, branch: int, shear_coefficient: float | None):
+    """(Omega = omega^2 [rad^2/s^2], dOmega/dk [rad^2 s^-2 m]) of the dispersion relation at k [1/m]."""
+    gyration2 = material.second_moment / material.area
+    shear = _shear_stiffness(material, shear_coefficient)
+    ratio = material.stretch_stiffness / shear                          # E / (alpha G)
+    a = material.density * material.second_moment / shear
+    b = 1.0 + gyration2 * (1.0 + ratio) * k ** 2
+    c = material.bending_constant ** 2 * k ** 4
+    root = np.sqrt(1.0 + 2.0 * gyration2 * (1.0 + ratio) * k ** 2 + (gyration2 * (1.0 - ratio)) ** 2 * k ** 4)
+    omega2 = 2.0 * c / (b + root) if branch == 1 else (b + root) / (2.0 * a)
+    db, dc = 2.0 * gyration2 * (1.0 + ratio) * k, 4.0 * material.bending_constant ** 2 * k ** 3
+    slope = (dc - db * omega2) / root if branch == 1 else (db * omega2 - dc) / root
+    return omega2, slope
+
+
+def timoshenko_frequency(wavenumber, material: Material, branch: int = 1, *,
+                         shear_coefficient: float | None = None) -> np.ndarray:
+    """Angular frequency [rad/s] of a bending wave of wavenumber k >= 0 [1/m] (any shape) on the
+    Timoshenko branch 1 (flexural) or 2 (shear); shear_coefficient alpha defaults to the circular section's."""
+    omega2, _ = _timoshenko_roots(_wavenumbers(wavenumber), material, _require_branch(branch), shear_coefficient)
+    return np.sqrt(omega2)
+
+
+def timoshenko_group_velocity(wavenumber, material: Material, branch: int = 1, *,
+                              shear_coefficient: float | None = None) -> np.ndarray:
+    """Group velocity d omega / dk [m/s] of Timoshenko branch 1 or 2 at k >= 0 [1/m] (any shape; 0 at k = 0)."""
+    k = _wavenumbers(wavenumber)
+    omega2, slope = _timoshenko_roots(k, material, _require_branch(branch), shear_coefficient)
+    omega = np.sqrt(omega2)
+    return np.divide(slope, 2.0 * omega, out=np.zeros_like(omega), where=omega > 0.0)
+
+
+def timoshenko_cutoff_frequency(material: Material, *, shear_coefficient: float | None = None) -> float:
+    """Cut-off sqrt(alpha G A / (rho I)) [rad/s] of the shear branch (its frequency at k = 0)."""
+    return math.sqrt(_shear_stiffness(material, shear_coefficient) / (material.density * material.second_moment))
+
+
+def timoshenko_shear_speed(material: Material, *, shear_coefficient: float | None = None) -> float:
+    """sqrt(alpha G / rho) [m/s]: the speed the flexural branch tends to at large k."""
+    return math.sqrt(_shear_stiffness(material, shear_coefficient) / material.mass_per_length)
+
+
+def euler_bernoulli_frequency(wavenumber, material: Material) -> np.ndarray:
+    """omega = k^2 sqrt(EI / rho A) [rad/s] of a flexural wave of wavenumber k >= 0 [1/m] (any shape)."""
+    return _wavenumbers(wavenumber) ** 2 * material.bending_constant
+
+
+def euler_bernoulli_group_velocity(wavenumber, material: Material) -> np.ndarray:
+    """c_g = 2 k sqrt(EI / rho A) [m/s] of a flexural wave of wavenumber k >= 0 [1/m] (any shape)."""
+    return 2.0 * _wavenumbers(wavenumber) * material.bending_constant
+
+
+def timoshenko_pinned_frequencies(material: Material, n_modes: int, length: float | None = None, *,
+                                  shear_coefficient: float | None = None) -> np.ndarray:
+    """Angular frequencies [rad/s] of modes n = 1..n_modes of a pinned-pinned Timoshenko beam of length
+    [m] (default the material's), shape (n_modes, 2): column 0 the flexural, column 1 the shear branch."""
+    if int(n_modes) != n_modes or n_modes < 1:
+        raise ParameterError(f"n_modes must be an integer >= 1, got {n_modes!r}")
+    length = material.length if length is None else require_positive("length", length, "m")
+    k = np.arange(1, int(n_modes) + 1) * math.pi / length
+    return np.stack([timoshenko_frequency(k, material, branch, shear_coefficient=shear_coefficient)
+                     for branch in (1, 2)], axis=1)
+
+
+def cantilever_tip_deflection(load: float, material: Material, length: float | None = None, *,
+                              shear_coefficient: float | None = None) -> float:
+    """Tip deflection P L^3 / (3 EI) + P L / (alpha G A) [m] of a Timoshenko cantilever under an end load P [N]
+    (length [m] defaults to the material's)."""
+    load = float(load)
+    if not math.isfinite(load):
+        raise ParameterError(f"load must be finite (N), got {load!r}")
+    length = material.length if length is None else require_positive("length", length, "m")
+    return (load * length ** 3 / (3.0 * material.bending_stiffness)
+            + load * length / _shear_stiffness(material, shear_coefficient))

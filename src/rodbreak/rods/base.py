@@ -162,6 +162,14 @@ class RodModel(ABC):
     def containers(self, rod) -> tuple:
         """(state, motion, constants): the kernel containers of a rod, its own arrays (not copies)."""
 
+    def adopt(self, rod, boundary):
+        """The rod as this model's rod, in equilibrium under the boundary conditions where it was in
+        another model's (a model that can take another's state overrides this); this model's own
+        rods pass through."""
+        if rod.model is self:
+            return rod
+        raise ParameterError(f"rod_model {self.name!r} cannot take the state of a {rod.model.name!r} rod")
+
     @abstractmethod
     def stable_time_step(self, rod) -> float:
         """The largest stable time step of the model's integrator for this rod [s]."""
@@ -215,19 +223,33 @@ def register_rod_model(model: RodModel) -> RodModel:
     return model
 
 
-def rod_models() -> tuple[str, ...]:
-    """The registered rod models' names."""
-    from .der import model  # noqa: F401 (registers the discrete elastic rod)
+#: the rod models of the package, by name: the module that registers each (imported on first use)
+BUILT_IN = {"kirchhoff": "rodbreak.rods.der.model"}
 
-    return tuple(_MODELS)
+
+def rod_models() -> tuple[str, ...]:
+    """The rod models' names: the package's and those registered since."""
+    return tuple(dict.fromkeys([*BUILT_IN, *_MODELS]))
+
+
+def check_rod_model(name: "str | RodModel | None") -> str:
+    """The name of a rod model (None: 'kirchhoff'), ParameterError naming rod_model unless it is one
+    (without importing any model's kernels: cheap enough for a check before any work)."""
+    if isinstance(name, RodModel):
+        return name.name
+    key = "kirchhoff" if name is None else name
+    if key not in rod_models():
+        raise ParameterError(f"rod_model must be one of {list(rod_models())}, got {name!r}")
+    return key
 
 
 def rod_model(name: "str | RodModel | None" = None) -> RodModel:
     """The RodModel of a name (None: the default, the discrete elastic rod 'kirchhoff')."""
     if isinstance(name, RodModel):
         return name
-    names = rod_models()
-    key = "kirchhoff" if name is None else name
+    key = check_rod_model(name)
     if key not in _MODELS:
-        raise ParameterError(f"rod_model must be one of {list(names)}, got {name!r}")
+        import importlib
+
+        importlib.import_module(BUILT_IN[key])
     return _MODELS[key]

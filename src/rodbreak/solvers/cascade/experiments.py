@@ -11,7 +11,7 @@ import numpy as np
 
 from ...model.fracture import FractureModel, critical_stress_value, fracture_candidates
 from ...errors import ParameterError, require_nonnegative
-from ...rods.der.resolution import resolve
+from ...rods.base import rod_model
 from ...rods.der.rod import Rod
 
 from .result import CascadeResult
@@ -97,14 +97,14 @@ def replay(material, end_distance: float, twist: float = 0.0, *,
            **options) -> CascadeResult:
     """Replay an experiment: the rod twisted by Tw [rad] broke at end distance D [m]; its
     equilibrium there is on the point of fracture (sigma_c = its peak stress, the paper's
-    simulations). n_elements and dt default to a converged resolution (resolution.resolve);
+    simulations). n_elements and dt default to a converged resolution (the rod model's resolve);
     shape_disorder [m] moves the equilibrium and relaxes it again (imperfect_equilibrium);
     ladders: a statics.LoadingLadders to reuse loading steps from (same result, faster over
     many points); options go to run_cascade (duration, seed, strength_disorder, ...)."""
     from ..statics import check_twist_below_yield, loaded_equilibrium
 
     lam = min_fragment_length_of(material, min_fragment_length)
-    res = resolve(material, lam, n_elements, dt, fracture_model)
+    res = rod_model(options.get("rod_model")).resolve(material, lam, n_elements, dt, fracture_model)
     check_run_size(res, options, material, fracture_model, lam)
     check_strength_options(options.get("strength_disorder", 0.0), options.get("weibull_modulus"))
     if material.critical_stress is not None:  # a twist past torsional yield breaks the rod unbent
@@ -126,14 +126,14 @@ def predict(material, twist: float = 0.0, *, critical_stress: float | None = Non
             **options) -> CascadeResult:
     """Predict an experiment: twist by Tw [rad], bend quasi-statically until the peak stress
     reaches sigma_c [Pa] (default the material's critical_stress), then the cascade; n_elements
-    and dt default to a converged resolution (resolution.resolve); shape_disorder and ladders
+    and dt default to a converged resolution (the rod model's resolve); shape_disorder and ladders
     as in replay. With strength_disorder or weibull_modulus (options) the joints' strengths are
     drawn first at the scale sigma_c (never rescaled; the result reports sigma_c as given), and
     the rod breaks where the stress first reaches a joint's own strength (weakest_link_fracture)."""
     from ..statics import fracture_end_distance
 
     lam = min_fragment_length_of(material, min_fragment_length)
-    res = resolve(material, lam, n_elements, dt, fracture_model)
+    res = rod_model(options.get("rod_model")).resolve(material, lam, n_elements, dt, fracture_model)
     check_run_size(res, options, material, fracture_model, lam)
     disorder, modulus = check_strength_options(options.get("strength_disorder", 0.0),
                                                options.get("weibull_modulus"))

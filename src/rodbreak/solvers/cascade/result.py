@@ -14,7 +14,7 @@ from ...rods.der.rod import Rod
 
 
 #: settings every cascade summary reports: its resolution and fracture model
-RESOLUTION_KEYS = ("n_elements", "dt_s", "edges_per_lambda", "fracture_model", "crack_speed_m_s",
+RESOLUTION_KEYS = ("rod_model", "n_elements", "dt_s", "edges_per_lambda", "fracture_model", "crack_speed_m_s",
                    "opening_time_s", "incubation_time_s")
 
 
@@ -74,6 +74,7 @@ class CascadeSettings(Mapping):
     weibull_modulus: float | None = None   # Weibull joint strengths (strength.py), else None
     cascade_window: float = CASCADE_WINDOW  # the cascade: what breaks this long after the first crack [s]
     stop_at_window: bool = False           # the run ended at the window's end (else it lasted duration)
+    rod_model: str = "kirchhoff"           # the rod model the cascade ran in (rods.rod_model)
 
     def __getitem__(self, key: str):
         """The field `key` (dt_s: dt)."""

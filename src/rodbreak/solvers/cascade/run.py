@@ -18,8 +18,9 @@ from ...model.fracture import FractureModel, criterion_code, criterion_name, fra
 from ...model.fracture import fracture_model as make_fracture_model
 from ..history import History, concatenate
 from ...errors import ParameterError, require_nonnegative, require_positive
-from ...rods.der.resolution import auto_time_step
 from ..resources import CASCADE_WINDOW, COMPANION_HISTORY_BYTES, RunPlan, cascade_plan, check_plan, companion_every
+from ...rods.base import RodModel
+from ...rods.base import rod_model as rod_model_of
 from ...rods.der.rod import Rod
 from ..driver import Driver, chunk_steps, sample_steps
 from ...model.strength import check_modulus, check_strength_disorder, joint_segment_lengths, weibull_strengths
@@ -361,7 +362,7 @@ def run_cascade(rod: Rod, boundary, sigma_c, min_fragment_length: float, *,
                 measure_C: bool = True, weibull_modulus: float | None = None,
                 progress: Callable[[float, float], None] | None = None,
                 strengths: np.ndarray | None = None, cascade_window: float = CASCADE_WINDOW,
-                stop_at_window: bool = False) -> CascadeResult:
+                stop_at_window: bool = False, rod_model: "str | RodModel | None" = None) -> CascadeResult:
     """Run the cascade from a loaded rod (copied) under its boundary conditions.
 
     sigma_c: critical stress [Pa] (float, or "replay": the rod's own peak stress, so that it
@@ -369,8 +370,8 @@ def run_cascade(rod: Rod, boundary, sigma_c, min_fragment_length: float, *,
     lambda [m]; strength_disorder: relative spread of sigma_c along the rod, or weibull_modulus m:
     Weibull joint strengths whose weakest is Weibull with scale sigma_c (strength.py; both
     reproducible with seed; shape disorder is applied to the equilibrium before:
-    imperfect_equilibrium); dt [s] defaults to
-    resolution.auto_time_step; fracture_model: "dynamic" (default: incubation-time criterion, a
+    imperfect_equilibrium); dt [s] defaults to the rod
+    model's (RodModel.resolve); fracture_model: "dynamic" (default: incubation-time criterion, a
     crack takes 2 r / crack speed to cut the section), "paper" (instantaneous) or a
     fracture.FractureModel (see fracture.py, section 3). Runs until no joint can break any more
     (stop_when_done) or for duration [s]; cracks still opening at the end are cut then.
@@ -384,6 +385,10 @@ def run_cascade(rod: Rod, boundary, sigma_c, min_fragment_length: float, *,
     up to then): its events and fragments; the cracks after it, where the run goes on, are the
     result's late_fractures and cut no fragment. stop_at_window: the run ends at the window's end
     (duration then only bounds the wait for a first crack); else it lasts duration.
+
+    rod_model: the rod model the cascade runs in (rods.rod_model; None: the rod's own). A rod of
+    another model is taken over first (RodModel.adopt: its state mapped and brought to
+    equilibrium in this model under the boundary conditions); dt then defaults to this model's.
     """
     code = criterion_code(criterion)
     criterion = criterion_name(code)
@@ -391,7 +396,11 @@ def run_cascade(rod: Rod, boundary, sigma_c, min_fragment_length: float, *,
     lam = require_nonnegative("min_fragment_length", min_fragment_length, "m")
     if lam >= rod.material.length:
         raise ParameterError(f"min_fragment_length must be in [0, length = {rod.material.length:g} m), got {lam:g} m")
-    dt = check_time_step(rod, auto_time_step(rod.material, rod.n_elements, model) if dt is None else dt)
+    rods = rod.model if rod_model is None else rod_model_of(rod_model)
+    if dt is None:
+        dt = rods.resolve(rod.material, lam, rod.n_elements, None, model, warn=False).dt
+    rod = rods.adopt(rod, boundary)
+    dt = check_time_step(rod, dt)
     duration = require_positive("duration", duration, "s")
     cascade_window = require_positive("cascade_window", cascade_window, "s")
     strength_disorder, weibull_modulus = check_strength_options(strength_disorder, weibull_modulus)
@@ -449,6 +458,7 @@ def run_cascade(rod: Rod, boundary, sigma_c, min_fragment_length: float, *,
             dt=dt, duration=duration, freeze_fragments=freeze_fragments,
             strength_disorder=strength_disorder, weibull_modulus=weibull_modulus, seed=seed,
             n_elements=int(rod.n_elements), cascade_window=cascade_window, stop_at_window=stop_at_window,
+            rod_model=state.model.name,
             edges_per_lambda=lam * rod.n_elements / mat.length, **model.summary(mat)))
 
 
