@@ -79,10 +79,12 @@ def test_high_wavenumber_speeds(material):
 @pytest.mark.parametrize("branch", [1, 2])
 def test_group_velocity_against_finite_difference(material, branch):
     k = np.geomspace(1.0, 1e6, 25)
-    step = 1e-5 * k
+    step = 1e-4 * k
     difference = (theory.timoshenko_frequency(k + step, material, branch)
                   - theory.timoshenko_frequency(k - step, material, branch)) / (2 * step)
-    np.testing.assert_allclose(theory.timoshenko_group_velocity(k, material, branch), difference, rtol=1e-6)
+    roundoff = 1e-15 * theory.timoshenko_frequency(k, material, branch) / step   # near the shear cut-off
+    speed = theory.timoshenko_group_velocity(k, material, branch)
+    assert np.all(np.abs(speed - difference) <= 1e-6 * np.abs(speed) + roundoff)
 
 
 @pytest.mark.parametrize("k, frequency_gap, speed_gap", [(585.0, 0.07, 0.13), (1065.0, 0.19, 0.32)])
