@@ -26,7 +26,8 @@ from .impact import ImpactProtocol
 from ..errors import ParameterError, require_nonnegative, require_positive
 from ..model.material import Material, preset
 from .release import Release, ReleaseProtocol, ReleaseResult
-from ..rods.der.resolution import parse_elements, resolve
+from ..rods.base import rod_model
+from ..rods.der.resolution import parse_elements
 from ..solvers.resources import RunPlan, cascade_plan, check_plan, options_plan
 from ..solvers.statics import LoadingLadders, end_distance_derivative, equilibrium, fracture_end_distance
 from ..model.theory import (REFERENCE_FRAGMENT_LENGTH, REFERENCE_SPEED, kinetic_to_bending_ratio,
@@ -84,7 +85,8 @@ class Quench:
                if self.min_fragment_length is None else self.min_fragment_length)
         sigma_c = critical_stress_value(self.critical_stress, mat)
         options = dict(self.cascade)
-        res = resolve(mat, lam, self.n_elements, options.pop("dt", None), self.fracture_model)
+        res = rod_model(options.get("rod_model")).resolve(mat, lam, self.n_elements, options.pop("dt", None),
+                                                          self.fracture_model)
         disorder, modulus = check_strength_options(options.get("strength_disorder", 0.0),
                                                    options.get("weibull_modulus"))
         strengths = None
@@ -131,7 +133,8 @@ class Quench:
         lam = (float(quench_fragment_length(speed, self.lambda0, self.v0))
                if self.min_fragment_length is None else self.min_fragment_length)
         options = self.cascade
-        res = resolve(mat, lam, self.n_elements, options.get("dt"), self.fracture_model, warn=False)
+        res = rod_model(options.get("rod_model")).resolve(mat, lam, self.n_elements, options.get("dt"),
+                                                          self.fracture_model, warn=False)
         period = 2.0 * math.pi / mat.bending_mode_frequency(1)
         lead = min(require_nonnegative("lead_periods", self.lead_periods) * period, mat.length / speed)
         window = require_positive("cascade_window", options.get("cascade_window", CASCADE_WINDOW), "s")
@@ -307,7 +310,8 @@ class TwistProtocol(Protocol):
         """The cascade's plan at the point's resolution (resources.options_plan)."""
         settings, options = spec.settings, spec.settings["cascade"]
         model, lam = settings["fracture_model"], spec.material.min_fragment_length
-        res = resolve(spec.material, lam, settings["n_elements"], options.get("dt"), model, warn=False)
+        res = rod_model(options.get("rod_model")).resolve(spec.material, lam, settings["n_elements"],
+                                                          options.get("dt"), model, warn=False)
         return options_plan(spec.material, res, options, model, lam)
 
 
