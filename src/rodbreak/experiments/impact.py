@@ -30,8 +30,8 @@ from .registry import PointContext, Protocol, Setting
 from ..model.fracture import critical_stress_value, fracture_model
 from ..errors import ParameterError, require_nonnegative, require_positive
 from ..model.material import Material
-from ..rods.der.resolution import (EDGES_PER_WAVELENGTH, MAX_ELEMENTS, ResolutionWarning, auto_time_step,
-                                   parse_elements, resolve)
+from ..rods.base import rod_model
+from ..rods.der.resolution import EDGES_PER_WAVELENGTH, MAX_ELEMENTS, ResolutionWarning, parse_elements
 from ..solvers.resources import RunPlan, cascade_plan, check_plan
 from ..rods.der.rod import Rod
 from ..model.theory import buckling_growth_rate, buckling_wavelength, impact_load, impact_stress
@@ -83,6 +83,7 @@ class Impact:
     critical_stress: float | None = None
     sample_interval: float | None = None
     cascade_window: float = CASCADE_WINDOW
+    rod_model: str = "kirchhoff"
 
     def run(self, **options) -> CascadeResult:
         """The struck rod's cascade (a CascadeResult with protocol 'impact' and speed V)."""
@@ -95,7 +96,7 @@ class Impact:
         sigma_c = critical_stress_value(self.critical_stress, mat)
         model = fracture_model(self.fracture_model)
         check_plan(self.plan())
-        n, dt = impact_resolution(mat, speed, lam, self.n_elements, self.dt, model)
+        n, dt = impact_resolution(mat, speed, lam, self.n_elements, self.dt, model, self.rod_model)
         load = float(impact_load(mat, speed))
         rod = straight_imperfect_rod(mat, n, amplitude, float(buckling_wavelength(mat, load)),
                                      check_seed(self.seed))
@@ -111,8 +112,9 @@ class Impact:
         result = run_cascade(rod, boundary, sigma_c, lam, criterion=self.criterion,
                              duration=duration, dt=dt, sample_interval=interval,
                              freeze_fragments=False, fracture_model=model, seed=self.seed,
-                             measure_C=False, **{"cascade_window": self.cascade_window,
-                                                 "stop_at_window": self.duration is None, **options})
+                             measure_C=False, rod_model=self.rod_model,
+                             **{"cascade_window": self.cascade_window, "stop_at_window": self.duration is None,
+                                **options})
         return replace(result, settings=replace(result.settings, mode="impact", protocol="impact",
                                                 speed=speed, twist=0.0))
 
@@ -124,7 +126,7 @@ class Impact:
         model = fracture_model(self.fracture_model)
         with warnings.catch_warnings():  # run() warns of a coarse mesh
             warnings.simplefilter("ignore", ResolutionWarning)
-            n, dt = impact_resolution(mat, speed, lam, self.n_elements, self.dt, model)
+            n, dt = impact_resolution(mat, speed, lam, self.n_elements, self.dt, model, self.rod_model)
         duration = (default_duration(mat, speed) if self.duration is None
                     else require_positive("duration", self.duration, "s"))
         interval = duration / 200 if self.sample_interval is None else self.sample_interval
@@ -182,6 +184,8 @@ class ImpactProtocol(Protocol):
         settings = {k: v for k, v in spec.settings.items() if k != "twist"}
         options = dict(settings.pop("cascade"))
         timing = {k: options.pop(k) for k in ImpactProtocol.TIMING if k in options}
+        if "rod_model" in options:
+            timing["rod_model"] = options.pop("rod_model")
         return Impact(spec.material, **settings, **timing), options
 
     @classmethod
@@ -215,12 +219,13 @@ def impact_speed(material: Material, speed: float) -> float:
 
 
 def impact_resolution(material: Material, speed: float, min_fragment_length: float,
-                      n_elements, dt: float | None, model) -> tuple[int, float]:
-    """(N, dt [s]) of an impact run: the cascade's converged mesh for lambda (resolution.resolve)
-    refined, where 'auto', to EDGES_PER_WAVELENGTH edges per buckling wavelength at speed [m/s].
+                      n_elements, dt: float | None, model, rods: "str | None" = None) -> tuple[int, float]:
+    """(N, dt [s]) of an impact run in the rod model rods (None: the default): the cascade's converged
+    mesh for lambda (RodModel.resolve) refined, where 'auto', to EDGES_PER_WAVELENGTH edges per buckling wavelength at speed [m/s].
     A chosen N below that mesh warns as `run` does (ResolutionWarning): below the wavelength's
     edges with either model, below the cascade's converged mesh too with the dynamic model."""
-    res = resolve(material, min_fragment_length, n_elements, dt, model, warn=False)
+    resolving = rod_model(rods)
+    res = resolving.resolve(material, min_fragment_length, n_elements, dt, model, warn=False)
     wavelength = float(buckling_wavelength(material, impact_load(material, speed)))
     need = int(math.ceil(material.length * EDGES_PER_WAVELENGTH / wavelength))
     need += need % 2
@@ -235,7 +240,8 @@ def impact_resolution(material: Material, speed: float, min_fragment_length: flo
     n = min(max(res.n_elements, need), MAX_ELEMENTS)
     if n == res.n_elements:
         return n, res.dt
-    return n, (auto_time_step(material, n, model) if dt is None else res.dt)
+    return n, (resolving.resolve(material, min_fragment_length, n, None, model, warn=False).dt if dt is None
+               else res.dt)
 
 
 def straight_imperfect_rod(material: Material, n_elements: int, amplitude: float,
