@@ -53,7 +53,7 @@ class DiscreteElasticRod(RodModel):
         safe fraction of the Verlet limit."""
         from .resolution import resolve
 
-        return resolve(material, min_fragment_length, n_elements, dt, fracture_model, warn)
+        return resolve(material, min_fragment_length, n_elements, dt, fracture_model, warn, stacklevel=4)
 
     def statics(self) -> StaticsKernels:
         """4 unknowns per vertex (x, y, z, and the twist of the edge that follows), bandwidth 10."""

@@ -110,11 +110,12 @@ def parse_elements(n_elements) -> int | str:
 
 
 def resolve(material: Material, min_fragment_length: float, n_elements="auto", dt: float | None = None,
-            model: "str | FractureModel | None" = None, warn: bool = True) -> Resolution:
+            model: "str | FractureModel | None" = None, warn: bool = True, stacklevel: int = 3) -> Resolution:
     """The resolution of a cascade run: n_elements ('auto' or N) and dt (None: auto) for lambda [m].
 
-    Warns (ResolutionWarning, one line) when a chosen N is below the converged one for the
-    dynamic model; ParameterError when a chosen dt is above the stability limit.
+    Warns (ResolutionWarning, one line, attributed stacklevel frames up: the caller's caller) when a
+    chosen N is below the converged one for the dynamic model; ParameterError when a chosen dt is
+    above the stability limit.
     """
     model = fracture_model(model)
     need = auto_elements(material, min_fragment_length, model)
@@ -135,7 +136,7 @@ def resolve(material: Material, min_fragment_length: float, n_elements="auto", d
     if warn and chosen != "auto" and model.name != "paper" and n < need:
         warnings.warn(f"n_elements={n} under-resolves the cascade: converged outcomes need >= {need} "
                       f"(lambda spans {per_lambda:.1f} edges); use n_elements='auto'",
-                      ResolutionWarning, stacklevel=3)
+                      ResolutionWarning, stacklevel=stacklevel)
     return Resolution(n, step, need, float(per_lambda))
 
 

@@ -75,6 +75,8 @@ class CascadeSettings(Mapping):
     cascade_window: float = CASCADE_WINDOW  # the cascade: what breaks this long after the first crack [s]
     stop_at_window: bool = False           # the run ended at the window's end (else it lasted duration)
     rod_model: str = "kirchhoff"           # the rod model the cascade ran in (rods.rod_model)
+    stop_reason: str | None = None         # why it ended (run.STOP_REASONS): no admissible joint left, ...
+    stop_time: float | None = None         # when it ended [s]
 
     def __getitem__(self, key: str):
         """The field `key` (dt_s: dt)."""
@@ -186,5 +188,6 @@ class CascadeResult(History):
                 "shape_relaxation_m": self.settings.get("shape_relaxation"),
                 "strength_disorder": self.settings.get("strength_disorder"),
                 "weibull_modulus": self.settings.get("weibull_modulus"),
+                "stop_reason": self.settings.get("stop_reason"), "stop_time_s": self.settings.get("stop_time"),
                 **{k: self.settings.get(k) for k in RESOLUTION_KEYS}}
 

@@ -145,6 +145,12 @@ def _merge(segments: list[_Segment], inserts: list[int], n_final: int) -> Histor
     return concatenate([_in_final_layout(seg, inserts, n_final) for seg in segments])
 
 
+#: why a cascade ended: every joint left is inadmissible (no piece holds two of at least lambda
+#: either side of it: nothing can break any more, exactly), the run's duration, the cascade window
+STOP_NO_JOINT = "no admissible joint"
+STOP_REASONS = (STOP_NO_JOINT, "duration", "cascade window")
+
+
 def _assemble_at(state: Rod, boundary, time: float) -> Assembled:
     """Boundary arrays for the rod as it is now, stage angles advanced to time [s]."""
     bc = assemble(state, boundary)
@@ -209,6 +215,7 @@ class _CascadeRun:
         self.window_steps: int | None = None  # stop this many steps after the first crack (None: go on)
         self.skip_entry = False
         self.full_history = True   # False: curvature only (the companion run behind C)
+        self.stop_reason: str | None = None  # why run() ended (STOP_REASONS)
 
     def candidates(self) -> np.ndarray:
         """Joints that may break now (M,) bool."""
@@ -267,6 +274,7 @@ class _CascadeRun:
                 self.progress(self.step * self.dt, end * self.dt)
             if status == kernels.STATUS_OK:
                 if self.step >= self.end_step(n_steps):
+                    self.stop_reason = "duration" if self.step >= n_steps else "cascade window"
                     return
                 continue
             if status == kernels.STATUS_STOPPED:
@@ -276,6 +284,7 @@ class _CascadeRun:
                 self._split(opening.vertex, float(opening.state[kernels.COH_WORK]), opening.event)
             if stop_when_done and not self.openings and not np.any(self.candidates()):
                 self._stretch(self.step, False, final_sample=True)
+                self.stop_reason = STOP_NO_JOINT
                 return
 
     def _crack(self, vertex: int, stress: float) -> None:
@@ -458,7 +467,7 @@ def run_cascade(rod: Rod, boundary, sigma_c, min_fragment_length: float, *,
             dt=dt, duration=duration, freeze_fragments=freeze_fragments,
             strength_disorder=strength_disorder, weibull_modulus=weibull_modulus, seed=seed,
             n_elements=int(rod.n_elements), cascade_window=cascade_window, stop_at_window=stop_at_window,
-            rod_model=state.model.name,
+            rod_model=state.model.name, stop_reason=run.stop_reason, stop_time=run.step * dt,
             edges_per_lambda=lam * rod.n_elements / mat.length, **model.summary(mat)))
 
 
