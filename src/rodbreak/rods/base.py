@@ -224,7 +224,7 @@ def register_rod_model(model: RodModel) -> RodModel:
 
 
 #: the rod models of the package, by name: the module that registers each (imported on first use)
-BUILT_IN = {"kirchhoff": "rodbreak.rods.der.model"}
+BUILT_IN = {"kirchhoff": "rodbreak.rods.der.model", "cosserat": "rodbreak.rods.cosserat.model"}
 
 
 def rod_models() -> tuple[str, ...]:

@@ -1,0 +1,171 @@
+"""The Cosserat rod behind the rod-model interface (rods.base.RodModel): its kernels for the loop
+template, containers, stable time step and automatic resolution, split at a crack and the crack's
+starting moments.
+
+Stable time step. Linearised about the straight rod, the step is velocity Verlet for M x'' = -K x;
+it is stable for dt < 2 / sqrt(lambda_max(M^-1 K)). Gershgorin's bound on M^-1/2 K M^-1/2, row of an
+element's bending rotation (the largest): the joints give 4 E / (rho h^2), the shear spring
+alpha G A / (rho I) = 4 alpha G / (rho r^2), its coupling to the two nodes 4 alpha G / (rho h r)
+(5 at a free end's half-mass node); the other rows (stretch 4 E / (rho h^2), shear of the nodes,
+twist 4 G / (rho h^2)) are smaller. So
+
+    dt < 1 / sqrt(c_E^2 / h^2 + alpha c_s^2 / r^2 + 1.25 alpha c_s^2 / (h r)),
+
+h / c_E for h << r (the waves' speeds are bounded: the limit falls like h, not h^2 as the discrete
+elastic rod's) and r / (sqrt(alpha) c_s) for h >> r, the rotary (shear) mode of one element, which
+does not depend on the mesh.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from . import kernels
+from ..base import RodModel, StaticsKernels, register_rod_model
+from ..der import kernels as der_kernels
+from ..der.kernels import COH_EB0, COH_ET0, COH_T0, N_COH_REAL
+from .state import SAMPLES, STATE
+
+
+def stability_limit_of(material, edge_length: float) -> float:
+    """The Verlet stability limit [s] of elements of edge_length [m] (the module's bound)."""
+    alpha = kernels.shear_coefficient(material.poisson_ratio)
+    h, r = edge_length, material.radius
+    ce2 = material.youngs_modulus / material.density
+    cs2 = alpha * material.shear_modulus / material.density
+    return 1.0 / math.sqrt(ce2 / (h * h) + cs2 / (r * r) + 1.25 * cs2 / (h * r))
+
+
+class CosseratRodModel(RodModel):
+    """The Cosserat rod: shear and extension strains, bending and twist curvatures at the joints,
+    rotary inertia of all three axes; Lie-group velocity Verlet, the twist damping split exactly
+    around each step."""
+
+    name = "cosserat"
+    description = "Cosserat rod (Simo-Reissner: shear, extension, rotary inertia of all axes)"
+    state = STATE
+    samples = SAMPLES
+
+    def kernels(self) -> dict[str, object]:
+        """The loop template's names bound to kernels.loop and kernels.frames."""
+        return {"prepare": kernels.prepare, "advance": kernels.advance, "record_sample": kernels.record_sample,
+                "state_is_bad": kernels.state_is_bad, "force_buffers": kernels.force_buffers,
+                "joint_measures_at": kernels.joint_measures_at}
+
+    def kernel_sources(self) -> tuple[Path, ...]:
+        """The modules of rodbreak.rods.cosserat.kernels and the discrete elastic rod's kernels it calls."""
+        own = sorted(Path(kernels.__file__).parent.glob("*.py"))
+        return tuple(own + sorted(Path(der_kernels.__file__).parent.glob("*.py")))
+
+    def containers(self, rod) -> tuple:
+        """(Geometry, Inertia, Constants) of a CosseratRod, its own arrays."""
+        return rod.geometry(), kernels.inertia(rod), kernels.constants(rod.material)
+
+    def stable_time_step(self, rod) -> float:
+        """The stability limit [s] of the rod's shortest element (stability_limit_of)."""
+        return stability_limit_of(rod.material, float(np.min(rod.rest_lengths[rod.link_on])))
+
+    def stability_limit(self, material, n_elements: int) -> float:
+        """The stability limit [s] of N equal elements."""
+        return stability_limit_of(material, material.length / n_elements)
+
+    def resolve(self, material, min_fragment_length: float, n_elements="auto", dt: float | None = None,
+                fracture_model=None, warn: bool = True):
+        """The discrete elastic rod's mesh rule (resolution.auto_elements: the filter wavelength and
+        lambda resolved); dt DT_SAFETY times this model's limit, at most 1 us (the paper model: 1 us
+        where stable)."""
+        from ..der import resolution as res
+        from ...errors import ParameterError
+        from ...model.fracture import fracture_model as make_fracture_model
+
+        model = make_fracture_model(fracture_model)
+        need = res.auto_elements(material, min_fragment_length, model)
+        chosen = res.parse_elements(n_elements)
+        n = need if chosen == "auto" else chosen
+        limit = self.stability_limit(material, n)
+        if dt is None:
+            step = (min(res.PAPER_TIME_STEP, res.DT_SAFETY * limit) if model.name != "paper" else
+                    (res.PAPER_TIME_STEP if res.PAPER_TIME_STEP <= limit else res.DT_SAFETY * limit))
+        else:
+            step = float(dt)
+            if not (math.isfinite(step) and step > 0.0):
+                raise ParameterError(f"dt must be > 0 s, got {dt!r}")
+            if step > limit:
+                raise ParameterError(f"dt must be <= {limit:.3g} s, the stability limit at {n} elements; got "
+                                     f"dt = {step:.3g} s (leave dt unset to have it chosen)")
+        per_lambda = min_fragment_length * n / material.length
+        if warn and chosen != "auto" and model.name != "paper" and n < need:
+            warnings.warn(f"n_elements={n} under-resolves the cascade: converged outcomes need >= {need} "
+                          f"(lambda spans {per_lambda:.1f} elements); use n_elements='auto'",
+                          res.ResolutionWarning, stacklevel=3)
+        return res.Resolution(n, step, need, float(per_lambda))
+
+    def adopt(self, rod, boundary):
+        """A discrete elastic rod's state as a Cosserat rod (CosseratRod.from_der), brought to rest at
+        its own equilibrium nearest it under the boundary conditions (solvers.relax, dynamic
+        relaxation: the two models' equilibria differ by the shear and extension the Cosserat rod has);
+        a Cosserat rod passes through."""
+        if rod.model is self:
+            return rod
+        from ...solvers.relax import relax as relax_dynamically
+        from .rod import CosseratRod
+
+        if rod.model.name != "kirchhoff":
+            return super().adopt(rod, boundary)
+        return relax_dynamically(CosseratRod.from_der(rod), boundary)[0]
+
+    def statics(self) -> StaticsKernels:
+        """Not yet: the Cosserat rod has dynamics only (dynamic relaxation: relax)."""
+        raise NotImplementedError("the cosserat rod model has no statics yet (Newton on its energy): build the "
+                                  "loaded state with the kirchhoff model and convert it (CosseratRod.from_der), "
+                                  "or relax it dynamically (rodbreak.rods.cosserat.model.relax)")
+
+    def split(self, rod, vertex: int):
+        """CosseratRod.split_at: the node doubled, a gap link between the copies."""
+        return rod.split_at(vertex)
+
+    def crack_start(self, rod, vertex: int) -> np.ndarray:
+        """The crack-start row (kernels.fracture; time slot 0): m0 = EI (phi_1, phi_2) / D, T0 = GJ phi_3 / D
+        [N m], the joint's bending and twist energies EI |phi_b|^2 / 2D, GJ phi_3^2 / 2D [J]."""
+        mat = rod.material
+        w = 2.0 / (rod.rest_lengths[vertex - 1] + rod.rest_lengths[vertex])
+        phi = rod.curvature_vector[vertex]
+        ei, gj = mat.bending_stiffness, mat.twist_stiffness
+        moments = np.zeros(N_COH_REAL)
+        moments[0:2] = ei * w * phi[0:2]
+        moments[COH_T0] = gj * w * phi[2]
+        moments[COH_EB0] = 0.5 * ei * w * float(phi[0:2] @ phi[0:2])
+        moments[COH_ET0] = 0.5 * gj * w * phi[2] ** 2
+        return moments
+
+    def joint_energy(self, rod, vertex: int) -> float:
+        """Bending plus twist energy stored at one joint, phi . B phi / 2D [J]."""
+        row = self.crack_start(rod, vertex)
+        return float(row[COH_EB0] + row[COH_ET0])
+
+    def joint_measures(self, rod, bc) -> tuple[np.ndarray, np.ndarray]:
+        """Curvature [1/m] and twist density [rad/m] at each node (M,) under assembled boundary conditions."""
+        return rod.measures(der_kernels.boundary(bc))
+
+
+def relax(rod, boundary=(), load=None, *, dt: float | None = None, n_steps: int = 100_000):
+    """The rod (copied) relaxed to rest under its boundary conditions and dead nodal loads load (M, 3)
+    [N] by kinetic damping (kernels.relax); returns (rod, the kinetic energy left [J])."""
+    from ...model.boundary import assemble
+
+    state = rod.copy()
+    bc = assemble(state, boundary)
+    model = state.model
+    external = np.zeros((0, 3)) if load is None else np.ascontiguousarray(load, dtype=float)
+    step = 0.8 * model.stable_time_step(state) if dt is None else float(dt)
+    left = kernels.relax(*model.containers(state), der_kernels.boundary(bc), der_kernels.no_openings(), external,
+                         step, int(n_steps))
+    state.update_frames()
+    return state, float(left)
+
+
+COSSERAT = register_rod_model(CosseratRodModel())
