@@ -179,6 +179,8 @@ def impact(
         "number of rod elements N, or auto: the cascade's converged mesh, and at least 10 edges per "
         "buckling wavelength")),
     fracture_model: str = Opt(typed_default("fracture-model"), metavar="MODEL", help=help_text(MODEL_HELP)),
+    rod_model: str = Opt(typed_default("rod-model"), metavar="MODEL", help=help_text(
+        CASCADE_SETTINGS["rod-model"].help)),
     duration: Optional[str] = Opt(None, metavar="TIME", help=help_text(
         "time simulated, e.g. 1ms", "2 L / c plus 12 e-foldings of the fastest buckling mode")),
     cascade_window: Optional[str] = Opt(None, metavar="TIME", help=help_text(WINDOW.help, WINDOW.shown)),
@@ -200,7 +202,8 @@ def impact(
     speeds = parse_range(speed, "speed", "--speed")
     settings = {"drive": drive, "min_fragment_length": impact_min_fragment_length(material, min_fragment_length),
                 "imperfection": parse_quantity(imperfection, "length", "--imperfection"),
-                "fracture_model": fracture_model, "n_elements": impact_elements(elements), "material": material}
+                "fracture_model": fracture_model, "n_elements": impact_elements(elements), "material": material,
+                "rod_model": rod_model}
     check_impact_options(settings)
     if duration is not None:
         settings["duration"] = positive_quantity(duration, "time", "--duration")
@@ -238,15 +241,17 @@ def impact_min_fragment_length(material: str, text: str) -> float:
 
 
 def check_impact_options(settings: dict) -> None:
-    """UserError naming the option where --drive, --fracture-model, --material or --imperfection is
+    """UserError naming the option where --drive, --fracture-model, --rod-model, --material or --imperfection is
     wrong, before any run (a sweep's points would fail one by one)."""
-    from ..model.fracture import fracture_model
     from ..experiments.impact import IMPACT_DRIVES
+    from ..model.fracture import fracture_model
+    from ..rods.base import check_rod_model
 
     if settings["drive"] not in IMPACT_DRIVES:
         raise UserError(f"--drive must be one of {', '.join(IMPACT_DRIVES)}, got {settings['drive']!r}")
     with named_options():
         fracture_model(settings["fracture_model"])
+        check_rod_model(settings["rod_model"])
         preset(settings["material"])
     if not settings["imperfection"] >= 0.0:
         raise UserError(f"--imperfection must be >= 0 m, got {settings['imperfection']:g} m")

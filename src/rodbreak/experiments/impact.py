@@ -332,7 +332,8 @@ def impact_summary(result: CascadeResult) -> dict:
             "cascade_window_s": float(result.settings.cascade_window),
             "late_fractures_s": [e.time for e in result.late_fractures],
             "min_fragment_length_m": result.min_fragment_length,
-            "n_elements": int(result.settings.n_elements), "dt_s": float(result.settings.dt)}
+            "n_elements": int(result.settings.n_elements), "dt_s": float(result.settings.dt),
+            "rod_model": result.settings.rod_model}
 
 
 def impact_sweep(material: Material, speeds, samples: int = 3, seed: int = 0, **settings) -> pd.DataFrame:
