@@ -172,6 +172,9 @@ def elastic_state(rod: Rod, boundary=()) -> tuple[np.ndarray, np.ndarray, np.nda
 def twist_density(rod: Rod, boundary=()) -> np.ndarray:
     """Twist density at each vertex (M,) [rad/m], including the rotary-stage ends."""
     bc = assemble(rod, boundary)
+    own = getattr(rod.model, "joint_measures", None)  # a model's own measures (the DER's are below)
+    if own is not None:
+        return own(rod, bc)[1]
     curvature = np.zeros(rod.n_vertices)
     density = np.zeros(rod.n_vertices)
     kernels.joint_measures(rod.geometry(), kernels.boundary(bc), curvature, density)

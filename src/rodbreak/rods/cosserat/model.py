@@ -152,18 +152,34 @@ class CosseratRodModel(RodModel):
         return rod.measures(der_kernels.boundary(bc))
 
 
-def relax(rod, boundary=(), load=None, *, dt: float | None = None, n_steps: int = 100_000):
+def relax(rod, boundary=(), load=None, *, rate: float | None = None, decades: float = 16.0):
     """The rod (copied) relaxed to rest under its boundary conditions and dead nodal loads load (M, 3)
-    [N] by kinetic damping (kernels.relax); returns (rod, the kinetic energy left [J])."""
+    [N] by a mass-proportional damping at rate [1/s] (kernels.relax; default 1.5 times the
+    cantilever's lowest Euler-Bernoulli rate 3.516 sqrt(EI / rho A) / L^2: near critical for the softest
+    mode, every mode then decays at about rate / 2) for as many steps as take the slowest by
+    `decades` decades; returns (rod, the kinetic energy left [J]). The
+    equilibrium does not depend on the inertias, so the relaxation raises the elements' rotary
+    inertias to at least rho A h^3 / 12 (I) and twice that (J): the rotary modes then no longer set
+    the step (0.8 of the stability limit with the radius of gyration raised to h / sqrt(3))."""
     from ...model.boundary import assemble
 
     state = rod.copy()
     bc = assemble(state, boundary)
-    model = state.model
+    geo, inr, const = state.model.containers(state)
+    mat = state.material
+    h = float(np.min(state.rest_lengths[state.link_on]))
+    floor = mat.density * mat.area * state.rest_lengths ** 3 / 12.0
+    rotary = np.maximum(inr.link_inertia, floor[:, None] * np.array([1.0, 1.0, 2.0])[None, :])
+    inv_rotary = np.where(inr.inv_inertia > 0.0, 1.0 / np.where(rotary > 0.0, rotary, 1.0), 0.0)
+    inr = inr._replace(link_inertia=rotary, inv_inertia=inv_rotary)
+    radius = max(mat.radius, h / math.sqrt(3.0))
+    step = 0.8 * stability_limit_of(mat.with_(radius=min(radius, 0.49 * mat.length)), h)
     external = np.zeros((0, 3)) if load is None else np.ascontiguousarray(load, dtype=float)
-    step = 0.8 * model.stable_time_step(state) if dt is None else float(dt)
-    left = kernels.relax(*model.containers(state), der_kernels.boundary(bc), der_kernels.no_openings(), external,
-                         step, int(n_steps))
+    if rate is None:
+        rate = 1.5 * 3.516 * mat.bending_constant / mat.length ** 2
+    n_steps = int(math.ceil(2.0 * decades * math.log(10.0) / (rate * step)))
+    left = kernels.relax(geo, inr, const, der_kernels.boundary(bc), der_kernels.no_openings(), external,
+                         step, n_steps, float(rate))
     state.update_frames()
     return state, float(left)
 

@@ -256,22 +256,22 @@ def prepare(geo, inr, const, bc, op, time, force, torque, energy):
 
 
 @kernel()
-def relax(geo, inr, const, bc, op, external, dt, n_steps):
+def relax(geo, inr, const, bc, op, external, dt, n_steps, rate):
     """Dynamic relaxation to rest under dead nodal loads external (M, 3) [N] (op: no openings):
-    n_steps steps of dt [s] with kinetic damping (every velocity zeroed whenever the kinetic energy
-    falls). Returns the kinetic energy at the end [J]."""
+    n_steps steps of dt [s] with a mass-proportional damping at rate [1/s] (every velocity and angular
+    velocity scaled by exp(-rate dt) after each step). Returns the kinetic energy at the end [J]."""
     force, torque = np.zeros((geo.x.shape[0], 3)), np.zeros((geo.d1.shape[0], 3))
     energy = np.zeros(N_ENERGY)
     prepare(geo, inr, const, bc, op, 0.0, force, torque, energy)
     add_external(force, external)
-    last = 0.0
+    decay = math.exp(-rate * dt)
     for n in range(n_steps):
         step_with_load(geo, inr, const, bc, op, dt, 0.0, force, torque, energy, external)
-        kinetic_energy(inr, energy)
-        now = energy[E_KIN_TRANS] + energy[E_KIN_ROT]
-        if now < last:
-            inr.v[:, :] = 0.0
-            inr.omega[:, :] = 0.0
-            now = 0.0
-        last = now
-    return last
+        for i in range(inr.v.shape[0]):
+            for k in range(3):
+                inr.v[i, k] *= decay
+        for j in range(inr.omega.shape[0]):
+            for k in range(3):
+                inr.omega[j, k] *= decay
+    kinetic_energy(inr, energy)
+    return energy[E_KIN_TRANS] + energy[E_KIN_ROT]
