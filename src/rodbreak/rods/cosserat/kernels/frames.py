@@ -20,6 +20,9 @@ import math
 from ...jit import inner_kernel, kernel
 from ...layout import FAST
 
+#: below this sine (or angle) the logarithm and its Jacobian are taken from their series
+SMALL_SINE = 0.05
+
 
 @inner_kernel(fastmath=FAST)
 def rotation_log(r00, r01, r02, r10, r11, r12, r20, r21, r22):
@@ -28,20 +31,33 @@ def rotation_log(r00, r01, r02, r10, r11, r12, r20, r21, r22):
     s2 = 0.5 * (r02 - r20)
     s3 = 0.5 * (r10 - r01)
     c = 0.5 * (r00 + r11 + r22 - 1.0)
-    sn = math.sqrt(s1 * s1 + s2 * s2 + s3 * s3)
-    if sn < 1e-6 and c > 0.0:
-        f = 1.0 + sn * sn / 6.0  # theta / sin(theta), theta = asin(sn)
+    sn2 = s1 * s1 + s2 * s2 + s3 * s3
+    if sn2 < SMALL_SINE * SMALL_SINE and c > 0.0:
+        # theta / sin(theta) for theta = asin(sn), to sn^8 (the next term is below 3e-15 here)
+        f = 1.0 + sn2 * (1.0 / 6.0 + sn2 * (3.0 / 40.0 + sn2 * (5.0 / 112.0 + sn2 * (35.0 / 1152.0))))
     else:
+        sn = math.sqrt(sn2)
         f = math.atan2(sn, c) / sn
     return f * s1, f * s2, f * s3
+
+
+@inner_kernel(fastmath=FAST)
+def cos_sin(angle):
+    """(cos, sin) of an angle [rad], by their series to the 8th order below 0.01 rad (a step's turn)."""
+    if abs(angle) < 0.01:
+        a2 = angle * angle
+        return (1.0 - a2 * (0.5 - a2 * (1.0 / 24.0 - a2 / 720.0)),
+                angle * (1.0 - a2 * (1.0 / 6.0 - a2 * (1.0 / 120.0 - a2 / 5040.0))))
+    return math.cos(angle), math.sin(angle)
 
 
 @inner_kernel(fastmath=FAST)
 def log_jacobian_coefficient(theta):
     """c(theta) = 1 / theta^2 - (1 + cos theta) / (2 theta sin theta), the [phi]x^2 coefficient of
     the inverse Jacobians of the rotation's logarithm (1/12 + theta^2 / 720 for small theta)."""
-    if theta < 1e-3:
-        return 1.0 / 12.0 + theta * theta / 720.0
+    if theta < SMALL_SINE:
+        t2 = theta * theta  # the series to theta^4: the next term is below 1e-14 here
+        return 1.0 / 12.0 + t2 * (1.0 / 720.0 + t2 / 30240.0)
     return 1.0 / (theta * theta) - (1.0 + math.cos(theta)) / (2.0 * theta * math.sin(theta))
 
 

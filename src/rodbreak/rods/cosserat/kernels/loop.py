@@ -29,7 +29,7 @@ import numpy as np
 
 from .elastic import internal_forces
 from .fracture import cohesive_forces
-from .frames import held_rows, joint_curvatures, joint_measures, update_geometry
+from .frames import cos_sin, held_rows, joint_curvatures, joint_measures, update_geometry
 from ...der.kernels.loop import apply_constraints, constrain_velocities
 from ...jit import inner_kernel, kernel
 from ...layout import (E_DISSIPATED, E_KIN_ROT, E_KIN_TRANS, FAST, MAX_STRAIN, N_ENERGY, STATUS_BLOWUP,
@@ -82,7 +82,7 @@ def rotate_directors(geo, j, u1, u2, u3, angle):
     ux = u1 * d1[j, 0] + u2 * d2[j, 0] + u3 * d3[j, 0]
     uy = u1 * d1[j, 1] + u2 * d2[j, 1] + u3 * d3[j, 1]
     uz = u1 * d1[j, 2] + u2 * d2[j, 2] + u3 * d3[j, 2]
-    c, s = math.cos(angle), math.sin(angle)
+    c, s = cos_sin(angle)
     rotate_row(d1, j, ux, uy, uz, u1, c, s)
     rotate_row(d2, j, ux, uy, uz, u2, c, s)
     rotate_row(d3, j, ux, uy, uz, u3, c, s)
@@ -117,7 +117,7 @@ def drift_rotations(geo, inr, dt):
             rotate_directors(geo, j, w1 / norm, w2 / norm, a3 / norm, norm * dt)
         beta = (1.0 - ratio) * w3 * dt
         if beta != 0.0:
-            c, s = math.cos(beta), math.sin(beta)
+            c, s = cos_sin(beta)
             for k in range(3):
                 x1, x2 = d1[j, k], d2[j, k]
                 d1[j, k] = c * x1 + s * x2
