@@ -22,6 +22,12 @@ per step: cost ~ N^0.5 at small N, where PyElastica's fixed cost per step domina
 800, tending to N^2); largest midpoint deviation from the next N 2.8, 0.92, 0.21, 0.05 % of the amplitude
 (O(h^2)), so N = 200 has settled to the 1 % the comparison asks; halving dt at N = 200 moves it 2e-5 of
 the amplitude.
+
+The case is stretched: with the vertices at x = s its edges start 1.7 % (mean) to 3.5 % (at the ends)
+longer than their rest length, and the ~100 N tension that follows drives the midpoint like a string.
+At such strains two Cosserat discretisations may legitimately differ (PyElastica divides the internal
+force by the dilatation e and the couple by e^3 of the Voronoi domain); --amplitude scales the bend
+(z stays a tenth of y) to a milder pre-strain (6 mm: 0.3 %).
 """
 
 from __future__ import annotations
@@ -58,18 +64,28 @@ DT_FRACTION = 0.9
 BLOW_UP = 0.2
 
 
-def initial_state(n_elements: int) -> tuple[np.ndarray, np.ndarray]:
-    """THE case's vertex positions (3, N + 1) [m] and directors (3, 3, N) (rows d1, d2, d3 = tangent),
-    in PyElastica's layout, taken from the discrete elastic rod of bench_dynamics.bent_twisted_rod."""
+def der_rod(n_elements: int, amplitude: float = AMPLITUDE):
+    """THE case as rodbreak's discrete elastic rod (bench_dynamics.bent_twisted_rod), its bend (y and z)
+    scaled to amplitude [m] in y; the state rodbreak's Cosserat rod starts from (CosseratRod.from_der)."""
     from bench_dynamics import bent_twisted_rod
 
     rod, _ = bent_twisted_rod(n_elements)
+    if amplitude != AMPLITUDE:
+        rod.positions[:, 1:] *= amplitude / AMPLITUDE
+        rod.update_frames()
+    return rod
+
+
+def initial_state(n_elements: int, amplitude: float = AMPLITUDE) -> tuple[np.ndarray, np.ndarray]:
+    """THE case's vertex positions (3, N + 1) [m] and directors (3, 3, N) (rows d1, d2, d3 = tangent),
+    in PyElastica's layout, taken from der_rod."""
+    rod = der_rod(n_elements, amplitude)
     m1, m2 = rod.material_frames()
     directors = np.stack([m1, m2, rod.tangents], axis=1)        # (N, 3 rows, 3 components)
     return rod.positions.T.copy(), np.transpose(directors, (1, 2, 0)).copy()
 
 
-def pyelastica_system(n_elements: int):
+def pyelastica_system(n_elements: int, amplitude: float = AMPLITUDE):
     """(simulator, rod): THE case as a finalised PyElastica system, ends held in position only."""
     import elastica as ea
     import rodbreak as rb
@@ -89,7 +105,7 @@ def pyelastica_system(n_elements: int):
     alpha_g_a = timoshenko_shear_coefficient(mat.poisson_ratio) * mat.shear_modulus * mat.area
     rod.shear_matrix[0, 0, :] = alpha_g_a
     rod.shear_matrix[1, 1, :] = alpha_g_a
-    positions, directors = initial_state(n_elements)
+    positions, directors = initial_state(n_elements, amplitude)
     rod.position_collection[...] = positions
     rod.director_collection[...] = directors
     simulator = Simulator()
@@ -99,12 +115,12 @@ def pyelastica_system(n_elements: int):
     return simulator, rod
 
 
-def _run(n_elements: int, duration: float, dt: float, sample_interval: float):
+def _run(n_elements: int, duration: float, dt: float, sample_interval: float, amplitude: float = AMPLITUDE):
     """(times (n,) [s], positions (n, N + 1, 3) [m], wall [s], dt [s], sane): ceil(duration / dt) steps of dt,
     sampled every round(sample_interval / dt) steps and at the last; stops early once a vertex left BLOW_UP."""
     import elastica as ea
 
-    simulator, rod = pyelastica_system(n_elements)
+    simulator, rod = pyelastica_system(n_elements, amplitude)
     n_steps = math.ceil(duration / dt - 1e-9)
     stride = max(1, round(sample_interval / dt))
     stepper = ea.PositionVerlet()
@@ -140,12 +156,13 @@ def estimated_stable_time_step(n_elements: int) -> float:
 
 
 @functools.cache
-def stable_time_step(n_elements: int, duration: float = DURATION, rtol: float = 0.01) -> float:
+def stable_time_step(n_elements: int, duration: float = DURATION, rtol: float = 0.01,
+                     amplitude: float = AMPLITUDE) -> float:
     """The largest dt [s] (to rtol) at which THE case runs `duration` [s] without blowing up, by bisection."""
     guess = estimated_stable_time_step(n_elements)
 
     def stable(dt: float) -> bool:
-        return _run(n_elements, duration, dt, dt)[4]
+        return _run(n_elements, duration, dt, dt, amplitude)[4]
 
     low, high = 0.5 * guess, 2.0 * guess
     while not stable(low):
@@ -159,11 +176,12 @@ def stable_time_step(n_elements: int, duration: float = DURATION, rtol: float = 
 
 
 def pyelastica_trajectory(n_elements: int, duration: float = DURATION, dt: float | None = None,
-                          sample_interval: float = SAMPLE_INTERVAL) -> tuple[np.ndarray, np.ndarray]:
+                          sample_interval: float = SAMPLE_INTERVAL,
+                          amplitude: float = AMPLITUDE) -> tuple[np.ndarray, np.ndarray]:
     """THE case in PyElastica with n_elements: sample times (n,) [s] and vertex positions (n, N + 1, 3) [m];
     dt [s] defaults to DT_FRACTION of the stable one; samples every round(sample_interval / dt) steps."""
-    dt = DT_FRACTION * stable_time_step(n_elements) if dt is None else dt
-    times, positions, _, _, sane = _run(n_elements, duration, dt, sample_interval)
+    dt = DT_FRACTION * stable_time_step(n_elements, amplitude=amplitude) if dt is None else dt
+    times, positions, _, _, sane = _run(n_elements, duration, dt, sample_interval, amplitude)
     if not sane:
         raise RuntimeError(f"the PyElastica run with {n_elements} elements at dt = {dt:.3g} s blew up")
     return times, positions
@@ -184,27 +202,28 @@ def quarter_point(positions: np.ndarray) -> np.ndarray:
     return (1.0 - weight) * positions[:, low, :] + weight * positions[:, min(low + 1, positions.shape[1] - 1), :]
 
 
-def trajectory_deviation(times_a, midpoint_a, times_b, midpoint_b) -> float:
+def trajectory_deviation(times_a, midpoint_a, times_b, midpoint_b, amplitude: float = AMPLITUDE) -> float:
     """Largest distance between two midpoint trajectories (n, 3) [m] over the times both cover, relative
-    to AMPLITUDE (b linearly interpolated to a's times [s])."""
+    to amplitude [m] (b linearly interpolated to a's times [s])."""
     times_a, midpoint_a = np.asarray(times_a, float), np.asarray(midpoint_a, float)
     times_b, midpoint_b = np.asarray(times_b, float), np.asarray(midpoint_b, float)
     inside = (times_a >= times_b[0] - 1e-12) & (times_a <= times_b[-1] + 1e-12)
     other = np.stack([np.interp(times_a[inside], times_b, midpoint_b[:, j]) for j in range(3)], axis=1)
-    return float(np.max(np.linalg.norm(midpoint_a[inside] - other, axis=1)) / AMPLITUDE)
+    return float(np.max(np.linalg.norm(midpoint_a[inside] - other, axis=1)) / amplitude)
 
 
 def compare(rodbreak_times, rodbreak_midpoint, n_elements: int, sample_interval: float = 1e-6,
-            reference: tuple[np.ndarray, np.ndarray] | None = None) -> float:
+            reference: tuple[np.ndarray, np.ndarray] | None = None, amplitude: float = AMPLITUDE) -> float:
     """Largest deviation of rodbreak's midpoint trajectory (times (n,) [s], positions (n, 3) [m] of the
-    middle vertex, from t = 0) from PyElastica's with n_elements, relative to the 2 cm amplitude;
+    middle vertex, from t = 0, of der_rod(n, amplitude) as a Cosserat rod between Pinned ends, twist free)
+    from PyElastica's with n_elements, relative to amplitude [m] (THE case's 2 cm by default);
     reference = (times, midpoint) of a PyElastica run already made skips the run."""
     rodbreak_times = np.asarray(rodbreak_times, float)
     if reference is None:
         times, positions = pyelastica_trajectory(n_elements, float(rodbreak_times.max()),
-                                                  sample_interval=sample_interval)
+                                                  sample_interval=sample_interval, amplitude=amplitude)
         reference = (times, midpoint(positions))
-    return trajectory_deviation(rodbreak_times, rodbreak_midpoint, *reference)
+    return trajectory_deviation(rodbreak_times, rodbreak_midpoint, *reference, amplitude=amplitude)
 
 
 def _at(times, trajectory, probes) -> np.ndarray:
@@ -212,15 +231,22 @@ def _at(times, trajectory, probes) -> np.ndarray:
     return np.stack([np.interp(probes, times, trajectory[:, j]) for j in range(3)], axis=1)
 
 
-def ladder(elements=(50, 100, 200, 400), duration: float = DURATION, repeats: int = 3) -> dict:
+def _slope(x: np.ndarray, y: np.ndarray) -> float | None:
+    """Least-squares slope of log y against log x (None below two points)."""
+    return float(np.polyfit(np.log(x), np.log(y), 1)[0]) if len(x) > 1 else None
+
+
+def ladder(elements=(50, 100, 200, 400), duration: float = DURATION, repeats: int = 3,
+           amplitude: float = AMPLITUDE) -> dict:
     """The refinement ladder: per N the stable dt, the dt run, the wall time, the midpoint displacement at
     0.5, 1, 2 ms and its change against the next N, and the largest trajectory deviation from the next N."""
     runs = {}
     for n in elements:
-        dt_stable = stable_time_step(n, duration)
+        dt_stable = stable_time_step(n, duration, amplitude=amplitude)
         walls = []
         for _ in range(max(1, repeats)):
-            times, positions, wall, dt_used, sane = _run(n, duration, DT_FRACTION * dt_stable, SAMPLE_INTERVAL)
+            times, positions, wall, dt_used, sane = _run(n, duration, DT_FRACTION * dt_stable, SAMPLE_INTERVAL,
+                                                         amplitude)
             if not sane:
                 raise RuntimeError(f"the PyElastica run with {n} elements blew up at 0.9 of its stable dt")
             walls.append(wall)
@@ -244,18 +270,18 @@ def ladder(elements=(50, 100, 200, 400), duration: float = DURATION, repeats: in
                 f"{t * 1e3:g}ms": float(np.linalg.norm(displacement[j] - d_f[j]) / np.linalg.norm(d_f[j]))
                 for j, t in enumerate(probes)}
             row["max_deviation_vs_next_over_amplitude"] = trajectory_deviation(
-                run["times"], run["midpoint"], finer["times"], finer["midpoint"])
+                run["times"], run["midpoint"], finer["times"], finer["midpoint"], amplitude)
             row["max_quarter_point_deviation_vs_next_over_amplitude"] = trajectory_deviation(
-                run["times"], run["quarter"], finer["times"], finer["quarter"])
+                run["times"], run["quarter"], finer["times"], finer["quarter"], amplitude)
         rows.append(row)
     n_arr = np.array(elements, float)
     walls = np.array([runs[n]["row"]["wall_per_2ms_s"] for n in elements])
     dts = np.array([runs[n]["row"]["stable_dt_s"] for n in elements])
-    return {"case": "spaghetti, y 2 cm sin(pi s/L), z 2 mm sin(2 pi s/L), twist 270 deg linear, ends held "
-                    "in position, no damping", "duration_s": duration, "dt_fraction": DT_FRACTION,
+    return {"case": f"spaghetti, y {amplitude * 100:g} cm sin(pi s/L), z {amplitude * 100:g} mm sin(2 pi s/L), "
+                    "vertices at x = s (rest lengths L/N), twist 270 deg linear, ends held in position, no damping",
+            "amplitude_m": amplitude, "duration_s": duration, "dt_fraction": DT_FRACTION,
             "ladder": rows,
-            "cost_slope_loglog": float(np.polyfit(np.log(n_arr), np.log(walls), 1)[0]),
-            "stable_dt_slope_loglog": float(np.polyfit(np.log(n_arr), np.log(dts), 1)[0]),
+            "cost_slope_loglog": _slope(n_arr, walls), "stable_dt_slope_loglog": _slope(n_arr, dts),
             "cost_local_slopes": [float(math.log(walls[i + 1] / walls[i]) / math.log(n_arr[i + 1] / n_arr[i]))
                                   for i in range(len(elements) - 1)]}
 
@@ -266,8 +292,9 @@ def main() -> None:
     parser.add_argument("--elements", type=int, nargs="+", default=[50, 100, 200, 400])
     parser.add_argument("--duration", type=float, default=DURATION, help="simulated time [s]")
     parser.add_argument("--repeats", type=int, default=3, help="timed runs per N (median)")
+    parser.add_argument("--amplitude", type=float, default=AMPLITUDE, help="the bend in y [m] (z a tenth)")
     args = parser.parse_args()
-    report = ladder(tuple(args.elements), args.duration, args.repeats)
+    report = ladder(tuple(args.elements), args.duration, args.repeats, args.amplitude)
     if args.json:
         print(json.dumps(report))
         return
@@ -284,8 +311,9 @@ def main() -> None:
             print(f"    largest trajectory deviation from next N: midpoint "
                   f"{row['max_deviation_vs_next_over_amplitude']:.3%}, quarter point "
                   f"{row['max_quarter_point_deviation_vs_next_over_amplitude']:.3%} of the amplitude")
-    print(f"cost ~ N^{report['cost_slope_loglog']:.2f} (local {report['cost_local_slopes']}), "
-          f"stable dt ~ N^{report['stable_dt_slope_loglog']:.2f}")
+    if report["cost_slope_loglog"] is not None:
+        print(f"cost ~ N^{report['cost_slope_loglog']:.2f} (local {np.round(report['cost_local_slopes'], 2)}), "
+              f"stable dt ~ N^{report['stable_dt_slope_loglog']:.2f}")
 
 
 if __name__ == "__main__":
