@@ -221,9 +221,9 @@ def test_cantilever_tip_deflection_has_the_bending_and_the_shear_term(slendernes
 
 
 def test_kirchhoff_limit_bending_modes_and_twist_waves_agree_with_the_discrete_elastic_rod():
-    """L / r = 200, 100 elements, pinned ends: bending modes n = 1, 3 and the lowest free twist mode
-    of the two models within 0.3 % of each other (their shear and rotary-inertia gap here is
-    (k r)^2 (1 + E / alpha G) / 8 < 0.1 %), the twist mode at pi c_theta / L within 0.1 %."""
+    """L / r = 200, 100 elements, pinned ends: the ratio of the two models' bending modes n = 1, 3 is
+    Timoshenko's over Euler-Bernoulli's to 5e-5 (the gap itself is 1.2e-4 and 1.1e-3), the lowest
+    free twist modes agree to 5e-5 and sit at pi c_theta / L within 1e-4."""
     mat = stubby(200, radius=2e-4)
     frequencies = {}
     for model in ("cosserat", "kirchhoff"):
@@ -247,8 +247,27 @@ def test_kirchhoff_limit_bending_modes_and_twist_waves_agree_with_the_discrete_e
         frequencies[model] = [fitted_frequencies(run.times, bend[:, m], (mat.bending_mode_frequency(n),))[0]
                               for m, n in enumerate((1, 3))]
         frequencies[model].append(fitted_frequencies(run.times, twist - twist.mean(), (mat.twist_mode_frequency(1),))[0])
-    np.testing.assert_allclose(frequencies["cosserat"], frequencies["kirchhoff"], rtol=3e-3)
-    assert frequencies["cosserat"][2] == pytest.approx(mat.twist_mode_frequency(1), rel=1e-3)
+    # the two rods differ by the physics Timoshenko adds (measured 1.21e-4 and 1.089e-3 against 1.213e-4
+    # and 1.090e-3 from the closed forms), not by their discretisations
+    ratio = np.array(frequencies["cosserat"]) / np.array(frequencies["kirchhoff"])
+    for m, n in enumerate((1, 3)):
+        physics = timoshenko_pinned(mat, n)[0] / mat.bending_mode_frequency(n)
+        assert ratio[m] == pytest.approx(physics, abs=5e-5)
+    assert ratio[2] == pytest.approx(1.0, abs=5e-5)  # measured 7e-6
+    assert frequencies["cosserat"][2] == pytest.approx(mat.twist_mode_frequency(1), rel=1e-4)  # measured 3.8e-5
+
+
+def test_an_opening_crack_releases_what_the_rod_loses():
+    """Undamped, nothing frozen, the dynamic fracture model: the elastic and kinetic energy the rod
+    loses over a cascade is the work its opening cracks released (measured 2.8e-5 of the energy)."""
+    mat = rb.spaghetti(twist_damping=0.0)
+    eq = rb.equilibrium(mat, 0.18, 0.0, n_elements=60)
+    result = rb.run_cascade(CosseratRod.from_der(eq.rod), eq.boundary, "replay", 0.03, duration=6e-4,
+                            freeze_fragments=False, sample_interval=1e-6, stop_when_done=False)
+    total = result.energies[:, :5].sum(axis=1)
+    released = sum(e.released_energy for e in result.events)
+    assert len(result.events) >= 3 and released > 0.1 * (total[0] - total[-1])
+    assert total[0] - total[-1] == pytest.approx(released, abs=2e-4 * total[0])
 
 
 def test_a_der_rod_converts_with_its_shape_frames_and_motion():
