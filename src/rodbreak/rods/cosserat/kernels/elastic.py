@@ -22,7 +22,7 @@ from ...jit import inner_kernel, kernel
 from ...layout import E_BEND, E_STRETCH, E_TWIST, FAST
 
 
-@inner_kernel(fastmath=FAST)
+@inner_kernel(fastmath=FAST, inline="always")
 def add_joint_couple(i, m1, m2, m3, phi, torque):
     """Add the couples of a moment (m1, m2, m3) [N m] conjugate to joint i's rotation vector phi_i
     (minus the gradient of m . phi_i): to element i-1 and element i."""

@@ -24,7 +24,7 @@ from ...layout import FAST
 SMALL_SINE = 0.05
 
 
-@inner_kernel(fastmath=FAST)
+@inner_kernel(fastmath=FAST, inline="always")
 def rotation_log(r00, r01, r02, r10, r11, r12, r20, r21, r22):
     """The rotation vector (3 floats) of a rotation matrix R = exp([phi]x) (|phi| < pi)."""
     s1 = 0.5 * (r21 - r12)
@@ -41,7 +41,7 @@ def rotation_log(r00, r01, r02, r10, r11, r12, r20, r21, r22):
     return f * s1, f * s2, f * s3
 
 
-@inner_kernel(fastmath=FAST)
+@inner_kernel(fastmath=FAST, inline="always")
 def cos_sin(angle):
     """(cos, sin) of an angle [rad], by their series to the 8th order below 0.01 rad (a step's turn)."""
     if abs(angle) < 0.01:
@@ -51,7 +51,7 @@ def cos_sin(angle):
     return math.cos(angle), math.sin(angle)
 
 
-@inner_kernel(fastmath=FAST)
+@inner_kernel(fastmath=FAST, inline="always")
 def log_jacobian_coefficient(theta):
     """c(theta) = 1 / theta^2 - (1 + cos theta) / (2 theta sin theta), the [phi]x^2 coefficient of
     the inverse Jacobians of the rotation's logarithm (1/12 + theta^2 / 720 for small theta)."""

@@ -75,7 +75,7 @@ def constrain_rotations(geo, inr, bc):
                 omega[j, 1] -= w * n2
 
 
-@inner_kernel(fastmath=FAST)
+@inner_kernel(fastmath=FAST, inline="always")
 def rotate_directors(geo, j, u1, u2, u3, angle):
     """Turn element j's directors by angle [rad] about the unit vector with material components u."""
     d1, d2, d3 = geo.d1, geo.d2, geo.d3
@@ -88,7 +88,7 @@ def rotate_directors(geo, j, u1, u2, u3, angle):
     rotate_row(d3, j, ux, uy, uz, u3, c, s)
 
 
-@inner_kernel(fastmath=FAST)
+@inner_kernel(fastmath=FAST, inline="always")
 def rotate_row(d, j, ux, uy, uz, ud, c, s):
     """Rodrigues: d[j] turned about the unit lab vector u (u . d[j] = ud) by the angle of cosine c, sine s."""
     k = (1.0 - c) * ud
@@ -144,7 +144,7 @@ def state_is_bad(geo):
     return STATUS_OK
 
 
-@inner_kernel(fastmath=FAST)
+@inner_kernel(fastmath=FAST, inline="always")
 def kick(inr, half, force, torque):
     """v += half F / m, omega += half tau / J (componentwise, material frame)."""
     v, omega, inv_mass, inv_inertia = inr.v, inr.omega, inr.inv_mass, inr.inv_inertia
@@ -157,7 +157,7 @@ def kick(inr, half, force, torque):
             omega[j, k] += half * torque[j, k] * inv_inertia[j, k]
 
 
-@inner_kernel(fastmath=FAST)
+@inner_kernel(fastmath=FAST, inline="always")
 def damp_twist(inr, decay):
     """omega_3 *= decay; returns twice the rotational kinetic energy about d3 before [J]."""
     omega, rotary = inr.omega, inr.link_inertia
