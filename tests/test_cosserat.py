@@ -67,6 +67,34 @@ def test_the_model_is_registered_and_its_rod_says_so():
         rod.model.statics()
 
 
+def test_the_containers_carry_the_schema_and_the_rods_arrays():
+    rod = CosseratRod.straight(stubby(30), 8)
+    geo, inr, const = rod.model.containers(rod)
+    for f in rod.model.state.fields:
+        if f.container:
+            held = getattr(geo if f.container == "geometry" else inr, f.kernel)
+            assert held is getattr(rod, f.name) and held.shape == f.shape(rod.n_vertices)
+    assert const.shear[0] == pytest.approx(ALPHA * rod.material.shear_modulus * rod.material.area, rel=1e-15)
+    assert inr.link_inertia[0, 2] == pytest.approx(2 * inr.link_inertia[0, 0], rel=1e-15)
+    assert np.sum(rod.vertex_mass) == pytest.approx(rod.material.mass, rel=1e-14)
+
+
+def test_the_stable_step_is_the_bound_derived_in_the_model():
+    """h / c_E for short elements, r / sqrt(alpha) c_s (the rotary mode of one element) for long ones:
+    the step falls like h, not h^2 (runs at 1.0 and 1.05 of it stay bounded, at 1.1-1.2 blow up)."""
+    mat = rb.spaghetti()
+    model = rod_model("cosserat")
+    c_e = mat.axial_wave_speed
+    fine, coarse = model.stability_limit(mat, 20000), model.stability_limit(mat, 20)
+    assert fine == pytest.approx(mat.length / 20000 / c_e, rel=0.05)
+    assert coarse == pytest.approx(mat.radius / (math.sqrt(ALPHA) * mat.twist_wave_speed), rel=0.35)
+    assert model.stability_limit(mat, 2000) / model.stability_limit(mat, 4000) == pytest.approx(2.0, rel=0.03)
+    resolution = model.resolve(mat, 0.03)
+    assert resolution.dt == pytest.approx(0.8 * model.stability_limit(mat, resolution.n_elements), rel=1e-12)
+    with pytest.raises(rb.ParameterError, match="dt must be <="):
+        model.resolve(mat, 0.03, 400, dt=1e-6)
+
+
 def _twisted_sheared_rod() -> CosseratRod:
     """A short rod, bent out of plane, twisted, its directors turned off the tangents at random."""
     mat = stubby(50)
