@@ -342,3 +342,16 @@ def test_a_bent_cosserat_rod_runs_through_simulate_and_breaks_in_a_cascade():
     assert result.settings.rod_model == "cosserat"
     assert 1.2 < result.C < 2.0
     assert np.isnan(result.twist).any()  # the cracks' gaps before they opened
+
+
+def test_a_cosserat_cascade_is_stored_and_read_back_as_a_cosserat_rod(tmp_path):
+    from rodbreak.output.io import hdf5
+
+    eq = rb.equilibrium(rb.spaghetti(), 0.18, 0.0, n_elements=40)
+    result = rb.run_cascade(CosseratRod.from_der(eq.rod), eq.boundary, "replay", 0.03, duration=2e-4)
+    hdf5.save_trajectory(result, tmp_path / "c.h5")
+    back = hdf5.load_trajectory(tmp_path / "c.h5")
+    assert type(back.final) is CosseratRod and type(back.initial) is CosseratRod
+    for name in rod_model("cosserat").state.names(stored=True):
+        np.testing.assert_array_equal(getattr(back.final, name), getattr(result.final, name))
+

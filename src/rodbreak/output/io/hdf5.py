@@ -120,15 +120,29 @@ def _legacy_links(table: np.ndarray, arc_length: np.ndarray, link_on: np.ndarray
 
 
 def _write_rod(group, rod, compression: str | None) -> None:
-    """Store the arrays of a Rod state in a group."""
-    for name in ROD_ARRAYS:
+    """Store the arrays of a rod state in a group (its model's stored fields; a model other than the
+    default named in the group's attribute rod_model)."""
+    for name in rod.model.state.names(stored=True):
         _dataset(group, name, getattr(rod, name), "", compression)
+    if rod.model.name != "kirchhoff":
+        group.attrs["rod_model"] = rod.model.name
 
 
 def _read_rod(group, material: Material):
-    """A Rod rebuilt from a stored state, its stored arrays kept bit for bit."""
+    """A rod rebuilt from a stored state, its stored arrays kept bit for bit."""
     from ...rods.der.rod import Rod
 
+    model_name = group.attrs.get("rod_model", "kirchhoff")
+    if isinstance(model_name, bytes):
+        model_name = model_name.decode()
+    if model_name != "kirchhoff":  # another model's rod: its own fields, its own class
+        from ...rods.base import rod_model
+
+        model = rod_model(model_name)
+        arrays = {name: group[name][()] for name in model.state.names(stored=True)}
+        rod = model.rod_class(material=material, **{k: v.copy() for k, v in arrays.items()})
+        rod.update_frames()
+        return rod
     arrays = {name: group[name][()] for name in ROD_ARRAYS}
     rod = Rod(material=material, **{k: v.copy() for k, v in arrays.items()})
     rod.update_frames()

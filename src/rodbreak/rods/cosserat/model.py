@@ -50,6 +50,13 @@ class CosseratRodModel(RodModel):
     state = STATE
     samples = SAMPLES
 
+    @property
+    def rod_class(self) -> type:
+        """The class of this model's rods (CosseratRod), for files that rebuild one."""
+        from .rod import CosseratRod
+
+        return CosseratRod
+
     def kernels(self) -> dict[str, object]:
         """The loop template's names bound to kernels.loop and kernels.frames."""
         return {"prepare": kernels.prepare, "advance": kernels.advance, "record_sample": kernels.record_sample,
