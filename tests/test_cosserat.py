@@ -355,3 +355,22 @@ def test_a_cosserat_cascade_is_stored_and_read_back_as_a_cosserat_rod(tmp_path):
     for name in rod_model("cosserat").state.names(stored=True):
         np.testing.assert_array_equal(getattr(back.final, name), getattr(result.final, name))
 
+
+def test_adopting_a_discrete_elastic_rod_settles_its_shear_and_keeps_its_motion():
+    """The converted equilibrium is out of balance by the shear the Cosserat rod takes (forces above
+    1e-4 N, the bending forces are about 0.04 N); adopt brings the free nodes' forces below 1e-5 N and
+    the couples below 1e-9 N m, the ends held still, and gives back the motion the rod had."""
+    eq = rb.equilibrium(rb.spaghetti(), 0.18, 0.0, n_elements=100)
+    der = eq.rod.copy()
+    der.velocities[:, 2] = 1e-3
+    adopted = rod_model("cosserat").adopt(der, eq.boundary)
+    assert type(adopted) is CosseratRod
+    np.testing.assert_array_equal(adopted.velocities, der.velocities)
+    bc = assemble(adopted, eq.boundary)
+    _, force, torque = _energy(adopted, der_kernels.boundary(bc))
+    free = np.setdiff1d(np.arange(adopted.n_vertices), bc.con_vertex)
+    _, force_before, _ = _energy(CosseratRod.from_der(der), der_kernels.boundary(bc))
+    assert np.abs(force_before[free]).max() > 1e-4
+    assert np.abs(force[free]).max() < 1e-5 and np.abs(torque[1:-1]).max() < 1e-9  # measured 3.4e-6 N
+    np.testing.assert_allclose(adopted.positions[[0, -1]], der.positions[[0, -1]], atol=1e-15)
+

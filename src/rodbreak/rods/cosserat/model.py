@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 import warnings
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -112,18 +113,25 @@ class CosseratRodModel(RodModel):
         return res.Resolution(n, step, need, float(per_lambda))
 
     def adopt(self, rod, boundary):
-        """A discrete elastic rod's state as a Cosserat rod (CosseratRod.from_der), brought to rest at
-        its own equilibrium nearest it under the boundary conditions (solvers.relax, dynamic
-        relaxation: the two models' equilibria differ by the shear and extension the Cosserat rod has);
-        a Cosserat rod passes through."""
+        """A discrete elastic rod's state as a Cosserat rod (CosseratRod.from_der: its shape, frames
+        and motion), its shape relaxed to the Cosserat equilibrium nearest it under the boundary
+        conditions held still (the two differ by the shear the Cosserat rod takes: relax with
+        ADOPT_DAMPING, which settles the shear and short bending modes the difference rings, in
+        ADOPT_STEPS steps); the motion the rod had is then given back. A Cosserat rod passes through."""
         if rod.model is self:
             return rod
-        from ...solvers.relax import relax as relax_dynamically
         from .rod import CosseratRod
 
         if rod.model.name != "kirchhoff":
             return super().adopt(rod, boundary)
-        return relax_dynamically(CosseratRod.from_der(rod), boundary)[0]
+        moving = CosseratRod.from_der(rod)
+        mat = moving.material
+        rate = ADOPT_DAMPING * math.sqrt(kernels.shear_coefficient(mat.poisson_ratio) * mat.shear_modulus
+                                         * mat.area / (mat.density * mat.second_moment))
+        settled, _ = relax(moving, still(moving, boundary), rate=rate, steps=ADOPT_STEPS)
+        settled.velocities[...] = moving.velocities
+        settled.angular_velocity[...] = moving.angular_velocity
+        return settled
 
     def statics(self) -> StaticsKernels:
         """Not yet: the Cosserat rod has dynamics only (dynamic relaxation: relax)."""
@@ -159,12 +167,26 @@ class CosseratRodModel(RodModel):
         return rod.measures(der_kernels.boundary(bc))
 
 
-def relax(rod, boundary=(), load=None, *, rate: float | None = None, decades: float = 16.0):
+#: adopt's damping rate, a fraction of the shear branch's cut-off sqrt(alpha G A / rho I), and its steps
+ADOPT_DAMPING = 0.1
+ADOPT_STEPS = 4000
+
+
+def still(rod, boundary):
+    """The assembled boundary conditions of a rod with their prescribed speeds and stage rates set to 0."""
+    from ...model.boundary import assemble
+
+    bc = assemble(rod, boundary)
+    return replace(bc, con_speed=np.zeros_like(bc.con_speed), stage_rate=np.zeros_like(bc.stage_rate))
+
+
+def relax(rod, boundary=(), load=None, *, rate: float | None = None, decades: float = 16.0,
+          steps: int | None = None):
     """The rod (copied) relaxed to rest under its boundary conditions and dead nodal loads load (M, 3)
     [N] by a mass-proportional damping at rate [1/s] (kernels.relax; default 1.5 times the
     cantilever's lowest Euler-Bernoulli rate 3.516 sqrt(EI / rho A) / L^2: near critical for the softest
     mode, every mode then decays at about rate / 2) for as many steps as take the slowest by
-    `decades` decades; returns (rod, the kinetic energy left [J]). The
+    `decades` decades (or `steps` steps); returns (rod, the kinetic energy left [J]). The
     equilibrium does not depend on the inertias, so the relaxation raises the elements' rotary
     inertias to at least rho A h^3 / 12 (I) and twice that (J): the rotary modes then no longer set
     the step (0.8 of the stability limit with the radius of gyration raised to h / sqrt(3))."""
@@ -184,7 +206,7 @@ def relax(rod, boundary=(), load=None, *, rate: float | None = None, decades: fl
     external = np.zeros((0, 3)) if load is None else np.ascontiguousarray(load, dtype=float)
     if rate is None:
         rate = 1.5 * 3.516 * mat.bending_constant / mat.length ** 2
-    n_steps = int(math.ceil(2.0 * decades * math.log(10.0) / (rate * step)))
+    n_steps = int(math.ceil(2.0 * decades * math.log(10.0) / (rate * step))) if steps is None else int(steps)
     left = kernels.relax(geo, inr, const, der_kernels.boundary(bc), der_kernels.no_openings(), external,
                          step, n_steps, float(rate))
     state.update_frames()
