@@ -31,3 +31,12 @@ def test_a_rod_that_cannot_settle_in_time_is_refused_naming_max_periods():
     rod.update_frames()
     with pytest.raises(rb.ParameterError, match="^max_periods must be more than 0.1 lowest bending periods"):
         relax(rod, eq.boundary, tol=1e-12, max_periods=0.1)
+
+
+def test_moving_ends_are_held_still_while_the_rod_relaxes():
+    eq = rb.equilibrium(MAT, 0.18, 0.0, n_elements=20)
+    moving = (rb.Hinged("start", velocity=(1e-2, 0.0, 0.0)), rb.Hinged("end", velocity=(-1e-2, 0.0, 0.0),
+                                                                       twist_rate=3.0))
+    out, _ = relax(eq.rod, moving, tol=1e-8)
+    assert np.abs(out.positions[[0, -1]] - eq.rod.positions[[0, -1]]).max() == 0.0
+    assert np.abs(out.positions - eq.rod.positions).max() < 1e-6 * MAT.length

@@ -12,6 +12,7 @@ another model: RodModel.adopt) gets its equilibrium this way.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -34,12 +35,24 @@ def _damp(rod, factor: float) -> None:
             getattr(rod, f.name)[...] *= factor
 
 
+def held_still(boundary) -> tuple:
+    """The boundary conditions with their ends held where they are: prescribed velocities and twist
+    rates set to zero (a relaxation's ends must not move on)."""
+    out = []
+    for condition in boundary:
+        changes = {name: value for name, value in (("velocity", (0.0, 0.0, 0.0)), ("twist_rate", 0.0))
+                   if hasattr(condition, name)}
+        out.append(dataclasses.replace(condition, **changes) if changes else condition)
+    return tuple(out)
+
+
 def relax(rod, boundary=(), *, tol: float = 1e-10, dt: float | None = None,
           max_periods: float = MAX_PERIODS):
     """A copy of the rod at rest at the equilibrium its state falls into under the boundary
-    conditions: damped until the largest kinetic energy of a chunk is below tol times the elastic
-    energy (or 1e-30 J); dt defaults to 0.8 of the model's stable step. Returns (rod, chunks
-    taken); ParameterError naming max_periods if it has not settled by then."""
+    conditions, their ends held still (held_still); damped until the largest kinetic energy of a
+    chunk is below tol times the elastic energy (or 1e-30 J); dt defaults to 0.8 of the model's
+    stable step. Returns (rod, chunks taken); ParameterError naming max_periods if it has not
+    settled by then."""
     tol = require_positive("tol", tol)
     mat = rod.material
     step = 0.8 * rod.model.stable_time_step(rod) if dt is None else require_positive("dt", dt, "s")
@@ -48,6 +61,7 @@ def relax(rod, boundary=(), *, tol: float = 1e-10, dt: float | None = None,
     decay = math.exp(-mat.bending_mode_frequency(1) * n_steps * step)
     state = rod.copy()
     _damp(state, 0.0)
+    boundary = held_still(boundary)
     for chunk in range(1, int(max_periods / CHUNK_PERIODS) + 1):
         run = simulate(state, boundary, n_steps=n_steps, dt=step, sample_interval=n_steps * step / CHUNK_SAMPLES)
         kinetic = run.energy("kinetic")
