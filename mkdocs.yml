@@ -20,6 +20,7 @@ nav:
   - Python API: api.md
   - Adding a protocol: adding_a_protocol.md
   - Adding a rod model: rod_models.md
+  - Kirchhoff or Cosserat: rod_model.md
   - File formats: formats.md
   - How to cite: cite.md
 
