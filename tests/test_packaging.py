@@ -343,3 +343,14 @@ def test_with_distributed_installed_an_address_is_accepted():
     pytest.importorskip("distributed")
     assert cluster.check_scheduler(" tcp://127.0.0.1:8786 ") == "tcp://127.0.0.1:8786"
     assert cluster.require_distributed().Client is sys.modules["distributed"].Client
+
+
+def test_the_packages_a_user_names_are_attributes_of_rodbreak():
+    """The layout's layers keep the names the README and the docs use (rodbreak.io, rodbreak.cascade, ...)."""
+    import rodbreak
+
+    for name, origin in rodbreak._SUBMODULES.items():
+        module = getattr(rodbreak, name)
+        assert module.__name__ == "rodbreak" + origin, name
+    from rodbreak import io, movie, sweep  # noqa: F401 (the README's imports)
+    assert io.save_trajectory.__module__ == "rodbreak.output.io.hdf5"

@@ -44,11 +44,14 @@ _ORIGINS = {
 
 #: the packages a user reaches by name (rodbreak.io.save_trajectory, rodbreak.cascade.replay), in the layers
 _SUBMODULES = {"material": ".model.material", "boundary": ".model.boundary", "criteria": ".model.criteria",
-               "fracture": ".model.fracture", "theory": ".model.theory", "units": ".model.units",
-               "kernels": ".rods.der.kernels", "dynamics": ".solvers.dynamics", "statics": ".solvers.statics",
-               "cascade": ".solvers.cascade", "history": ".solvers.history", "protocols": ".experiments.protocols",
-               "io": ".output.io", "plots": ".output.plots", "sweep": ".studies.sweep",
-               "calibrate": ".studies.calibrate", "analysis": ".studies.analysis"}
+               "fracture": ".model.fracture", "strength": ".model.strength", "theory": ".model.theory",
+               "units": ".model.units", "kernels": ".rods.der.kernels", "resolution": ".rods.der.resolution",
+               "dynamics": ".solvers.dynamics", "statics": ".solvers.statics", "cascade": ".solvers.cascade",
+               "history": ".solvers.history", "protocols": ".experiments.protocols",
+               "release": ".experiments.release", "impact": ".experiments.impact",
+               "convergence": ".experiments.convergence", "io": ".output.io", "plots": ".output.plots",
+               "movie": ".output.movie", "sweep": ".studies.sweep", "calibrate": ".studies.calibrate",
+               "analysis": ".studies.analysis", "reproduce": ".studies.reproduce"}
 
 __all__ = [*_ORIGINS, "__version__"]
 
