@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import copy
 from dataclasses import dataclass, field
 from typing import ClassVar
 
@@ -11,14 +10,14 @@ import numpy as np
 from . import kernels
 from ...errors import ParameterError
 from ...model.material import Material
-from ..base import RodModel, rod_model
+from ..topology import RodTopology
 from ..der import kernels as der_kernels
 from ..der.rod import check_elements, normal_to, unit
 from .state import STATE
 
 
 @dataclass
-class CosseratRod:
+class CosseratRod(RodTopology):
     """A Cosserat rod as a struct of arrays (M nodes, M - 1 links), SI units: its material and the
     fields of its state, declared once in rods.cosserat.state.STATE (positions, velocities (M, 3);
     directors d1, d2, d3 (M-1, 3), the rows of each element's Q; angular_velocity (M-1, 3) in the
@@ -33,11 +32,6 @@ class CosseratRod:
 
     #: the rod model whose state this is (rods.rod_model)
     rod_model_name: ClassVar[str] = "cosserat"
-
-    @property
-    def model(self) -> "RodModel":
-        """The rod model whose state this is."""
-        return rod_model(self.rod_model_name)
 
     def __repr__(self) -> str:
         """Material, nodes, elements and pieces, without arrays."""
@@ -127,39 +121,7 @@ class CosseratRod:
         twin.update_frames()
         return twin
 
-    def copy(self) -> "CosseratRod":
-        """A copy with its own arrays (the immutable Material shared)."""
-        twin = copy.copy(self)
-        for name, value in vars(self).items():
-            if isinstance(value, np.ndarray):
-                setattr(twin, name, value.copy())
-        return twin
-
     # --- sizes and pieces ---------------------------------------------------------------
-    @property
-    def n_vertices(self) -> int:
-        """M."""
-        return self.positions.shape[0]
-
-    @property
-    def n_links(self) -> int:
-        """M - 1 (elements and gaps)."""
-        return self.link_on.shape[0]
-
-    @property
-    def n_elements(self) -> int:
-        """Number of material elements."""
-        return int(np.count_nonzero(self.link_on))
-
-    @property
-    def vertex_mass(self) -> np.ndarray:
-        """Lumped mass of each node, rho A times half its adjacent rest lengths (M,) [kg]."""
-        half = np.where(self.link_on, 0.5 * self.rest_lengths, 0.0) * self.material.mass_per_length
-        mass = np.zeros(self.n_vertices)
-        mass[:-1] += half
-        mass[1:] += half
-        return mass
-
     @property
     def link_inertia(self) -> np.ndarray:
         """Rotary inertia of each element about d1, d2, d3, rho h (I, I, J) (M-1, 3) [kg m^2] (0 at gaps)."""
@@ -173,37 +135,6 @@ class CosseratRod:
         """The elements' turning rates as the generic code reads them beside link_inertia: the angular
         velocities (M-1, 3) [rad/s] themselves (0.5 sum link_inertia twist_rate^2 is the rotational energy)."""
         return self.angular_velocity
-
-    @property
-    def arc_length(self) -> np.ndarray:
-        """Material (rest) arc-length coordinate of each node (M,) [m]; both sides of a crack share it."""
-        return np.concatenate(([0.0], np.cumsum(np.where(self.link_on, self.rest_lengths, 0.0))))
-
-    def pieces(self) -> list[tuple[int, int]]:
-        """(first node, last node) of every connected piece, in order along the rod."""
-        out, start = [], 0
-        for j in range(self.n_links):
-            if not self.link_on[j]:
-                out.append((start, j))
-                start = j + 1
-        out.append((start, self.n_vertices - 1))
-        return out
-
-    def piece_of_vertex(self) -> np.ndarray:
-        """Index of the piece each node belongs to (M,)."""
-        return np.concatenate(([0], np.cumsum(~self.link_on)))
-
-    def piece_bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        """Arc length of the first and last node of each node's piece (M,), (M,) [m]."""
-        s = self.arc_length
-        ends = np.array(self.pieces())
-        piece = self.piece_of_vertex()
-        return s[ends[piece, 0]], s[ends[piece, 1]]
-
-    def piece_lengths(self) -> np.ndarray:
-        """Rest length of every piece (P,) [m]."""
-        s = self.arc_length
-        return np.array([s[b] - s[a] for a, b in self.pieces()])
 
     def split_at(self, vertex: int) -> "CosseratRod":
         """A copy broken at a joint: the node doubled, a gap link between the copies (its directors

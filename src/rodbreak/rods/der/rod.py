@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import copy
 from dataclasses import dataclass, field
 from typing import ClassVar
 
@@ -11,7 +10,7 @@ import numpy as np
 from . import kernels
 from ...errors import ParameterError
 from ...model.material import Material
-from ..base import RodModel, rod_model
+from ..topology import RodTopology
 from .state import STATE
 
 
@@ -35,7 +34,7 @@ def normal_to(tangent: np.ndarray, hint: np.ndarray) -> np.ndarray:
 
 
 @dataclass
-class Rod:
+class Rod(RodTopology):
     """A discrete elastic rod as a struct of arrays (M vertices, M - 1 links), SI units: its material
     and the fields of its state, declared once in rods.der.state.STATE (positions, velocities
     (M, 3) [m, m/s]; twist, twist_rate (M-1,) [rad, rad/s] material-frame angles of the edges
@@ -51,11 +50,6 @@ class Rod:
 
     #: the rod model whose state this is (rods.rod_model)
     rod_model_name: ClassVar[str] = "kirchhoff"
-
-    @property
-    def model(self) -> "RodModel":
-        """The rod model whose state this is (its kernels, time step, split)."""
-        return rod_model(self.rod_model_name)
 
     def __repr__(self) -> str:
         """Material, vertices, elements, pieces, end-to-end distance and frozen vertices, without arrays."""
@@ -121,69 +115,11 @@ class Rod:
         rod.update_frames()
         return rod
 
-    def copy(self) -> "Rod":
-        """A copy with its own arrays (the immutable Material shared)."""
-        twin = copy.copy(self)
-        for name, value in vars(self).items():
-            if isinstance(value, np.ndarray):
-                setattr(twin, name, value.copy())
-        return twin
-
     # --- derived geometry ---------------------------------------------------------------
-    @property
-    def n_vertices(self) -> int:
-        """M."""
-        return self.positions.shape[0]
-
-    @property
-    def n_links(self) -> int:
-        """M - 1 (edges and gaps)."""
-        return self.link_on.shape[0]
-
-    @property
-    def n_elements(self) -> int:
-        """Number of material edges."""
-        return int(np.count_nonzero(self.link_on))
-
-    @property
-    def vertex_mass(self) -> np.ndarray:
-        """Lumped mass of each vertex, rho A times half its adjacent rest lengths (M,) [kg]."""
-        half = np.where(self.link_on, 0.5 * self.rest_lengths, 0.0) * self.material.mass_per_length
-        mass = np.zeros(self.n_vertices)
-        mass[:-1] += half
-        mass[1:] += half
-        return mass
-
     @property
     def link_inertia(self) -> np.ndarray:
         """Polar moment of inertia of each edge about its axis, rho J lbar (M-1,) [kg m^2]."""
         return self.material.density * self.material.polar_moment * self.rest_lengths
-
-    @property
-    def arc_length(self) -> np.ndarray:
-        """Material (rest) arc-length coordinate of each vertex (M,) [m]; both sides of a crack share it."""
-        return np.concatenate(([0.0], np.cumsum(np.where(self.link_on, self.rest_lengths, 0.0))))
-
-    def pieces(self) -> list[tuple[int, int]]:
-        """(first vertex, last vertex) of every connected piece, in order along the rod."""
-        out, start = [], 0
-        for j in range(self.n_links):
-            if not self.link_on[j]:
-                out.append((start, j))
-                start = j + 1
-        out.append((start, self.n_vertices - 1))
-        return out
-
-    def piece_of_vertex(self) -> np.ndarray:
-        """Index of the piece each vertex belongs to (M,)."""
-        return np.concatenate(([0], np.cumsum(~self.link_on)))
-
-    def piece_bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        """Arc length of the first and last vertex of each vertex's piece (M,), (M,) [m]."""
-        s = self.arc_length
-        ends = np.array(self.pieces())
-        piece = self.piece_of_vertex()
-        return s[ends[piece, 0]], s[ends[piece, 1]]
 
     def split_at(self, vertex: int) -> "Rod":
         """A copy of the rod broken at a joint: the vertex is doubled, a gap link put between the
@@ -207,11 +143,6 @@ class Rod:
         rod.reference_twist[i] = 0.0
         rod.update_frames()
         return rod
-
-    def piece_lengths(self) -> np.ndarray:
-        """Rest length of every piece (P,) [m]."""
-        s = self.arc_length
-        return np.array([s[b] - s[a] for a, b in self.pieces()])
 
     # --- frames and measures ------------------------------------------------------------
     def update_frames(self) -> None:
