@@ -16,6 +16,7 @@ import types
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -95,6 +96,19 @@ class StateSchema:
     def in_container(self, container: str) -> tuple[Field, ...]:
         """The fields a kernel container takes, in order."""
         return tuple(f for f in self.fields if f.container == container)
+
+    def container(self, name: str, container: str, extra: tuple[tuple[str, str], ...], module: str,
+                  model: str) -> type:
+        """A kernel container: a NamedTuple (class `name` of `module`, where numba's cache finds it) of
+        the fields the container takes, by their kernel names, then the arrays the kernels keep with
+        them (extra: (name, description)); its docstring lists them with shapes and units."""
+        fields = [(f.kernel, f"{f.description} {f.shape_text()}" + (f" [{f.unit}]" if f.unit else ""))
+                  for f in self.in_container(container)] + list(extra)
+        cls = NamedTuple(name, [(field, np.ndarray) for field, _ in fields])
+        cls.__module__ = module
+        cls.__doc__ = f"The {container} arrays of the {model} (SI units): " + "; ".join(
+            f"{field}: {text}" for field, text in fields) + "."
+        return cls
 
     def annotations(self) -> dict[str, str]:
         """The rod object's dataclass annotations of the non-derived fields (np.ndarray each)."""

@@ -14,29 +14,20 @@ import numpy as np
 from ..state import STATE
 
 
-def _container(name: str, container: str, extra: tuple[tuple[str, str], ...]) -> type:
-    """A NamedTuple of the state fields a container takes (by their kernel names) and the arrays
-    the kernels keep with them (extra: (name, description))."""
-    fields = [(f.kernel, f"{f.description} {f.shape_text()}" + (f" [{f.unit}]" if f.unit else ""))
-              for f in STATE.in_container(container)] + list(extra)
-    cls = NamedTuple(name, [(field, np.ndarray) for field, _ in fields])
-    cls.__doc__ = f"The {container} arrays of the Cosserat rod (SI units): " + "; ".join(
-        f"{field}: {text}" for field, text in fields) + "."
-    return cls
-
-
 #: the configuration: nodes, directors, strains
-Geometry = _container("Geometry", "geometry", (
+Geometry = STATE.container("Geometry", "geometry", (
     ("strain", "shear and extension strains sigma = Q (x_{j+1} - x_j) / h_j - e3 (M-1, 3), material frame"),
     ("inv_rest_length", "1 / h_j (M-1,) [1/m] (0 at gaps)"),
-    ("inv_voronoi", "1 / D_i, D_i = (h_{i-1} + h_i) / 2 at joints (M,) [1/m] (0 elsewhere)")))
+    ("inv_voronoi", "1 / D_i, D_i = (h_{i-1} + h_i) / 2 at joints (M,) [1/m] (0 elsewhere)")),
+    __name__, "Cosserat rod")
 
 #: velocities, masses, rotary inertias and what is held still
-Inertia = _container("Inertia", "motion", (
+Inertia = STATE.container("Inertia", "motion", (
     ("vertex_mass", "lumped masses (M,) [kg]"),
     ("link_inertia", "rotary inertias rho h (I, I, J) of the elements (M-1, 3) [kg m^2]"),
     ("inv_mass", "1 / vertex_mass (M,) [1/kg], 0 for a massless or frozen node"),
-    ("inv_inertia", "1 / link_inertia (M-1, 3), 0 where the element does not turn (a gap, a frozen element)")))
+    ("inv_inertia", "1 / link_inertia (M-1, 3), 0 where the element does not turn (a gap, a frozen element)")),
+    __name__, "Cosserat rod")
 
 
 class Constants(NamedTuple):

@@ -17,31 +17,22 @@ import numpy as np
 from ..state import STATE
 
 
-def _container(name: str, container: str, extra: tuple[tuple[str, str], ...]) -> type:
-    """A NamedTuple of the state fields a container takes (rods.der.state.STATE, by their kernel
-    names) followed by the arrays the kernels keep with them (extra: (name, description))."""
-    fields = [(f.kernel, f"{f.description} {f.shape_text()}" + (f" [{f.unit}]" if f.unit else ""))
-              for f in STATE.in_container(container)] + list(extra)
-    cls = NamedTuple(name, [(field, np.ndarray) for field, _ in fields])
-    cls.__doc__ = f"The {container} arrays of the discrete elastic rod (SI units): " + "; ".join(
-        f"{field}: {text}" for field, text in fields) + "."
-    return cls
-
-
 #: the configuration and its frames, what the elastic energy depends on
-Geometry = _container("Geometry", "geometry", (
+Geometry = STATE.container("Geometry", "geometry", (
     ("ref_cos", "cos(ref_twist) (M,), kept with it by update_frames"),
     ("ref_sin", "sin(ref_twist) (M,)"),
     ("inv_length", "1 / length (M-1,) [1/m], kept with it by update_frames (0 at gaps)"),
     ("inv_rest_length", "1 / rest_length (M-1,) [1/m] (0 at gaps)"),
-    ("inv_joint_length", "1 / (lbar_{i-1} + lbar_i) at joints (M,) [1/m] (0 elsewhere)")))
+    ("inv_joint_length", "1 / (lbar_{i-1} + lbar_i) at joints (M,) [1/m] (0 elsewhere)")),
+    __name__, "discrete elastic rod")
 
 #: velocities, masses and what is held still
-Inertia = _container("Inertia", "motion", (
+Inertia = STATE.container("Inertia", "motion", (
     ("vertex_mass", "lumped masses (M,) [kg]"),
     ("link_inertia", "polar moments of the edges (M-1,) [kg m^2]"),
     ("inv_mass", "1 / vertex_mass (M,) [1/kg], 0 for a massless or frozen vertex"),
-    ("inv_inertia", "1 / link_inertia (M-1,), 0 where the link does not turn (a gap, a frozen link)")))
+    ("inv_inertia", "1 / link_inertia (M-1,), 0 where the link does not turn (a gap, a frozen link)")),
+    __name__, "discrete elastic rod")
 
 
 class Constants(NamedTuple):
