@@ -65,6 +65,8 @@ def release(
     fracture_model: str = Opt(typed_default("fracture-model"), metavar="MODEL", help=help_text(
         "dynamic: the cut opens over the crack's opening time (the similarity solution holds after "
         "it); paper: at once")),
+    rod_model: str = Opt(typed_default("rod-model"), metavar="MODEL", help=help_text(
+        CASCADE_SETTINGS["rod-model"].help)),
     duration: Optional[str] = Opt(None, metavar="TIME", help=help_text(
         "time simulated after the release, e.g. 1ms", "the similarity window and a quarter more, at least 1 ms")),
     cascade_window: Optional[str] = Opt(None, metavar="TIME", help=help_text(WINDOW.help, WINDOW.shown)),
@@ -76,13 +78,15 @@ def release(
 
     The overshoot is compared with the similarity solution kappa/kappa0 = f(s / sqrt(c_b t)), largest 1.428 at s^2 = 4 pi c_b t.
     JSON keys (README): overshoot (the largest kappa/kappa0 in the similarity window), second_fracture, window_s, ..."""
-    from ..model.fracture import fracture_model as fracture_model_of
     from ..experiments.release import Release
+    from ..model.fracture import fracture_model as fracture_model_of
+    from ..rods.base import check_rod_model
 
     check_figure_path(figure)
     with named_options():
         mat = preset(material)
         fracture_model_of(fracture_model)
+        check_rod_model(rod_model)
     check_release_options(curvature, end_distance, twist, mode, position)
     settings = dict(
         curvature=None if curvature is None else positive_quantity(curvature, "curvature", "--curvature"),
@@ -92,7 +96,7 @@ def release(
         min_fragment_length=None if min_fragment_length is None else positive_quantity(
             min_fragment_length, "length", "--min-fragment-length"),
         sigma_c=None if critical_stress is None else positive_quantity(critical_stress, "stress", "--critical-stress"),
-        n_elements=release_elements(elements), fracture_model=fracture_model,
+        n_elements=release_elements(elements), fracture_model=fracture_model, rod_model=rod_model,
         duration=None if duration is None else positive_quantity(duration, "time", "--duration"),
         **window_option(cascade_window))
     with feedback_for(ctx, as_json) as feedback, named_options():

@@ -29,7 +29,7 @@ from .registry import PointContext, Protocol, Setting
 from ..model.fracture import criterion_code, fracture_candidates, fracture_model, stress_profile
 from ..errors import ParameterError, require_positive
 from ..model.material import Material
-from ..rods.der.resolution import resolve
+from ..rods.base import rod_model
 from ..solvers.resources import RunPlan, cascade_plan, check_plan
 from ..rods.der.rod import Rod
 from ..model.theory import RELEASE_PEAK_ETA, RELEASE_PEAK_RATIO, release_curvature_ratio, release_peak_time
@@ -137,7 +137,8 @@ class ReleaseResult:
                 "second_fracture": None if second is None else second.as_dict(),
                 "cascade_window_s": self.cascade_window,
                 "late_fractures": [late.as_dict() for late in self.late_fractures],
-                "n_elements": int(self.dynamics.final.n_elements), "dt_s": self.dynamics.dt}
+                "n_elements": int(self.dynamics.final.n_elements), "dt_s": self.dynamics.dt,
+                "rod_model": self.dynamics.final.model.name}
 
     def __repr__(self) -> str:
         second = ("no second fracture" if self.second_fracture is None else
@@ -178,6 +179,7 @@ class Release:
     criterion: str = "paper"
     fracture_model: str = "dynamic"
     cascade_window: float = CASCADE_WINDOW
+    rod_model: str = "kirchhoff"
 
     def run(self) -> ReleaseResult:
         """The held shape, the release, the dynamics and the measurements; n_elements "auto" and
@@ -190,7 +192,8 @@ class Release:
         criterion_code(self.criterion)
         model = fracture_model(self.fracture_model)
         lam = self._min_fragment_length()
-        res = resolve(mat, lam, self.n_elements, self.dt, model, warn=False)
+        rods = rod_model(self.rod_model)
+        res = rods.resolve(mat, lam, self.n_elements, self.dt, model, warn=False)
         if res.n_elements < MIN_RELEASE_ELEMENTS:
             raise ParameterError(f"n_elements must be at least {MIN_RELEASE_ELEMENTS} for a release (two "
                                  f"edges on each side of the cut), got {res.n_elements}")
@@ -202,6 +205,7 @@ class Release:
             require_positive("sigma_c", self.sigma_c, "Pa")
         check_plan(self.plan())
         rod, held, held_stress = self._held_shape(res.n_elements)
+        rod = rods.adopt(rod, held)  # the held shape in the rod model the release runs in
         peak_stress = float(np.max(held_stress))
         before = rod.curvature()
         s = rod.arc_length
@@ -245,7 +249,8 @@ class Release:
         companion run), from the settings alone: the freed joint as on a uniform mesh."""
         mat, length = self.material, self.material.length
         model = fracture_model(self.fracture_model)
-        res = resolve(mat, self._min_fragment_length(), self.n_elements, self.dt, model, warn=False)
+        res = rod_model(self.rod_model).resolve(mat, self._min_fragment_length(), self.n_elements, self.dt, model,
+                                                warn=False)
         n, edge = res.n_elements, length / res.n_elements
         position = length / 2 if self.position is None else float(self.position)
         if self.mode == "end" or position >= length * (1 - 1e-12):
@@ -303,7 +308,8 @@ class ReleaseProtocol(Protocol):
         (taken out of it) and the cascade options it takes (duration, dt, cascade_window)."""
         settings = {k: params.pop(k) for k in ("end_distance", "curvature", "position", "mode", "sigma_c")
                     if k in params}
-        settings.update({k: context.cascade[k] for k in ("duration", "dt", "cascade_window") if k in context.cascade})
+        settings.update({k: context.cascade[k] for k in ("duration", "dt", "cascade_window", "rod_model")
+                         if k in context.cascade})
         release = Release(context.material, min_fragment_length=context.min_fragment_length, **settings)
         return {**settings, "min_fragment_length": context.min_fragment_length}, release._min_fragment_length(), None
 
