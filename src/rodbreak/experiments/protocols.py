@@ -133,8 +133,9 @@ class Quench:
         lam = (float(quench_fragment_length(speed, self.lambda0, self.v0))
                if self.min_fragment_length is None else self.min_fragment_length)
         options = self.cascade
-        res = rod_model(options.get("rod_model")).resolve(mat, lam, self.n_elements, options.get("dt"),
-                                                          self.fracture_model, warn=False)
+        rods = rod_model(options.get("rod_model"))
+        rods.require_statics("the quench (its switch to dynamics just before the quasi-static fracture point)")
+        res = rods.resolve(mat, lam, self.n_elements, options.get("dt"), self.fracture_model, warn=False)
         period = 2.0 * math.pi / mat.bending_mode_frequency(1)
         lead = min(require_nonnegative("lead_periods", self.lead_periods) * period, mat.length / speed)
         window = require_positive("cascade_window", options.get("cascade_window", CASCADE_WINDOW), "s")

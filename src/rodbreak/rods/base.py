@@ -157,6 +157,8 @@ class RodModel(ABC):
     samples: tuple[SampleField, ...]
     #: the joint measures its criteria see, in the order joint_measures_at returns them
     measures: tuple[str, ...] = ("curvature_squared", "twist_density")
+    #: whether the model solves its own equilibria (statics() gives its kernels)
+    has_statics: bool = True
 
     @abstractmethod
     def kernels(self) -> dict[str, object]:
@@ -175,6 +177,14 @@ class RodModel(ABC):
     @abstractmethod
     def containers(self, rod) -> tuple:
         """(state, motion, constants): the kernel containers of a rod, its own arrays (not copies)."""
+
+    def require_statics(self, what: str) -> None:
+        """ParameterError naming rod_model where `what` needs the model's own equilibria and it has none
+        (its loaded states are another model's, taken over: a fracture point found in statics would be
+        that model's, not this one's)."""
+        if not self.has_statics:
+            raise ParameterError(f"rod_model {self.name!r} has no statics of its own yet, and {what} needs the "
+                                 f"fracture point in its own equilibria: use rod_model 'kirchhoff' there")
 
     def adopt(self, rod, boundary):
         """The rod as this model's rod, in equilibrium under the boundary conditions where it was in

@@ -46,6 +46,8 @@ class CosseratRodModel(RodModel):
     rotary inertia of all three axes; Lie-group velocity Verlet, the twist damping split exactly
     around each step."""
 
+    has_statics = False  # its loaded states are the discrete elastic rod's, taken over (adopt)
+
     name = "cosserat"
     description = "Cosserat rod (Simo-Reissner: shear, extension, rotary inertia of all axes)"
     state = STATE

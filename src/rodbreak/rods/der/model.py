@@ -7,7 +7,6 @@ from pathlib import Path
 
 import numpy as np
 
-from . import kernels
 from ..base import RodModel, StaticsKernels, register_rod_model
 from .state import SAMPLES, STATE
 
@@ -24,16 +23,22 @@ class DiscreteElasticRod(RodModel):
 
     def kernels(self) -> dict[str, object]:
         """The loop template's names bound to kernels.loop and kernels.frames."""
+        from . import kernels
+
         return {"prepare": kernels.prepare, "advance": kernels.verlet_step, "record_sample": kernels.record_sample,
                 "state_is_bad": kernels.state_is_bad, "force_buffers": kernels.force_buffers,
                 "joint_measures_at": kernels.joint_measures_at}
 
     def kernel_sources(self) -> tuple[Path, ...]:
         """The modules of rodbreak.rods.der.kernels."""
+        from . import kernels
+
         return tuple(sorted(Path(kernels.__file__).parent.glob("*.py")))
 
     def containers(self, rod) -> tuple:
         """(Geometry, Inertia, Constants) of a Rod, its own arrays."""
+        from . import kernels
+
         return kernels.geometry(rod), kernels.inertia(rod), kernels.constants(rod.material)
 
     def stable_time_step(self, rod) -> float:
@@ -57,6 +62,8 @@ class DiscreteElasticRod(RodModel):
 
     def statics(self) -> StaticsKernels:
         """4 unknowns per vertex (x, y, z, and the twist of the edge that follows), bandwidth 10."""
+        from . import kernels
+
         return StaticsKernels(kernels.DOF_PER_VERTEX, kernels.BANDWIDTH, kernels.update_frames,
                               kernels.internal_forces, kernels.assemble_hessian)
 
@@ -71,6 +78,8 @@ class DiscreteElasticRod(RodModel):
     def crack_start(self, rod, vertex: int) -> np.ndarray:
         """The crack-start row of kernels.fracture (time slot 0): moments 2 EI kb / l and 2 GJ m / l
         [J], the joint's bending and twist energies EI |kb|^2 / l, GJ m^2 / l [J], l = lbar_{i-1} + lbar_i."""
+        from . import kernels
+
         mat = rod.material
         vor = rod.rest_lengths[vertex - 1] + rod.rest_lengths[vertex]
         kb = rod.curvature_binormal[vertex]

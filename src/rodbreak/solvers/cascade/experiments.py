@@ -138,6 +138,8 @@ def predict(material, twist: float = 0.0, *, critical_stress: float | None = Non
     disorder, modulus = check_strength_options(options.get("strength_disorder", 0.0),
                                                options.get("weibull_modulus"))
     if not uniform_strength(disorder, modulus):
+        rod_model(options.get("rod_model")).require_statics(
+            "a prediction with strength disorder (the weakest link's fracture point)")
         sigma_c = critical_stress_value(critical_stress, material)
         strengths, end_distance, eq = weakest_link_fracture(
             material, sigma_c, twist, lam, res.n_elements, disorder, modulus, options.get("seed"),
