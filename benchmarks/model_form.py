@@ -29,6 +29,7 @@ TWISTS_DEG = (0.0, 180.0, 300.0)
 LAMBDAS = (0.03, 0.036)
 END_DISTANCE = 0.18
 PAPER_LADDER = (50, 100, 200, 400)
+QUENCH_SPEEDS = (1e-3, 3e-3, 1e-2, 3e-2)
 
 
 def cascade_row(rod_model: str, fracture_model: str, twist_deg: float, lam: float, n_elements) -> dict:
@@ -43,6 +44,32 @@ def cascade_row(rod_model: str, fracture_model: str, twist_deg: float, lam: floa
             "n_elements": summary["n_elements"], "dt_s": summary["dt_s"], "n_fragments": summary["n_fragments"],
             "crack_times_us": [round(e.time * 1e6, 2) for e in result.events],
             "C": summary["C"], "C_peak": summary["C_peak"], "wall_s": time.perf_counter() - start}
+
+
+def quench_row(rod_model: str, speed: float) -> dict:
+    """One quench at the automatic mesh (lambda(v) of the paper): fragments, first crack's end distance."""
+    import rodbreak as rb
+
+    start = time.perf_counter()
+    result = rb.Quench(rb.spaghetti(), speed=speed, cascade={"rod_model": rod_model}).run()
+    summary = result.summary()
+    return {"rod_model": rod_model, "speed_m_s": speed, "n_fragments": summary["n_fragments"],
+            "lambda_cm": result.min_fragment_length * 100, "n_elements": summary["n_elements"],
+            "end_distance_m": summary["end_distance_m"], "wall_s": time.perf_counter() - start}
+
+
+def quench_exponents(rows: list[dict]) -> dict:
+    """The fitted exponent of N ~ v^a per rod model (least squares in log-log) and N at the slowest speed."""
+    import numpy as np
+
+    out = {}
+    for model in ROD_MODELS:
+        mine = [r for r in rows if r["rod_model"] == model]
+        v = np.log([r["speed_m_s"] for r in mine])
+        n = np.log([r["n_fragments"] for r in mine])
+        out[model] = {"exponent": float(np.polyfit(v, n, 1)[0]),
+                      "n_at_slowest": min(mine, key=lambda r: r["speed_m_s"])["n_fragments"]}
+    return out
 
 
 def study(quick: bool) -> dict:
@@ -86,7 +113,14 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--quick", action="store_true", help="the automatic meshes only, the paper ladder to 100")
+    parser.add_argument("--quench", action="store_true", help="only the quench: N(v) at 1, 3, 10, 30 mm/s, one "
+                        "run each, per rod model, and the fitted exponent")
     args = parser.parse_args()
+    if args.quench:
+        rows = [quench_row(model, v) for model in ROD_MODELS for v in QUENCH_SPEEDS]
+        report = {"quench": rows, "exponents": quench_exponents(rows)}
+        print(json.dumps(report) if args.json else json.dumps(report, indent=1))
+        return
     report = study(args.quick)
     print(json.dumps(report) if args.json else markdown(report))
 

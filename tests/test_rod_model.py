@@ -147,3 +147,12 @@ def test_the_driver_samples_one_way():
     dense = cascade.run_cascade(eq.rod, eq.boundary, "replay", 0.036, dt=1e-6, fracture_model="paper",
                                 duration=5e-5, sample_interval=None)
     assert np.allclose(np.diff(dense.times), 1e-6)
+
+
+def test_what_needs_a_models_own_fracture_point_refuses_a_model_without_statics():
+    cosserat = rod_model("cosserat")
+    assert rod_model().has_statics and not cosserat.has_statics
+    with pytest.raises(rb.ParameterError, match=r"^rod_model 'cosserat' has no statics of its own yet, and the quench"):
+        rb.Quench(MAT, speed=1e-3, cascade={"rod_model": "cosserat"}).plan()
+    with pytest.raises(rb.ParameterError, match=r"^rod_model 'cosserat' has no statics .* strength disorder"):
+        rb.predict(MAT, 0.0, strength_disorder=0.02, seed=1, rod_model="cosserat")
