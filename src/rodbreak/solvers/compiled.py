@@ -69,12 +69,12 @@ def build(model) -> types.ModuleType:
     """The module of compiled loop functions (loop_template.COMPILED) of a rod model with the
     current criteria table, built once per process and tag (every call of the loop asks for it:
     a dictionary lookup once built)."""
-    table = (type(model), model.name, tuple((c.name, c.stress_squared) for c in criteria()))
-    if table in _BY_TABLE:
-        return _BY_TABLE[table]
+    key = (type(model), model.name, tuple((c.name, c.stress_squared) for c in criteria()))
+    if key in _BY_TABLE:
+        return _BY_TABLE[key]
     tag = loop_tag(model)
     if tag in _BUILT:
-        _BY_TABLE[table] = _BUILT[tag]
+        _BY_TABLE[key] = _BUILT[tag]
         return _BUILT[tag]
     name = f"{__name__}.loop_{tag}"
     module = types.ModuleType(name, f"The time loop of rod model {model.name!r} (built by {__name__}).")
@@ -93,5 +93,5 @@ def build(model) -> types.ModuleType:
     for code in range(MAX_CRITERIA):  # (compiled on first call: every name is bound by then)
         namespace[f"criterion_{code}"] = (compiled_criterion(table[code].stress_squared) if code < len(table)
                                           else namespace["no_criterion"])
-    _BUILT[tag] = _BY_TABLE[table] = module
+    _BUILT[tag] = _BY_TABLE[key] = module
     return module
