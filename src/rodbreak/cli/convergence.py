@@ -34,6 +34,7 @@ def converge(
     crack_speed: Optional[str] = option(CONVERGE_SETTINGS, "crack-speed"),
     incubation_time: Optional[str] = option(CONVERGE_SETTINGS, "incubation-time"),
     criterion: Optional[str] = option(CONVERGE_SETTINGS, "criterion"),
+    rod_model: Optional[str] = option(CONVERGE_SETTINGS, "rod-model"),
     duration: Optional[str] = option(CONVERGE_SETTINGS, "duration"),
     material: Optional[str] = option(CONVERGE_SETTINGS, "material"),
     length: Optional[str] = option(CONVERGE_SETTINGS, "length"),
@@ -54,7 +55,8 @@ def converge(
     settings = resolve(CONVERGE_SETTINGS, dict(
         twist=twist, end_distance=end_distance, critical_stress=critical_stress,
         min_fragment_length=min_fragment_length, levels=levels, fracture_model=fracture_model,
-        crack_speed=crack_speed, incubation_time=incubation_time, criterion=criterion, duration=duration,
+        crack_speed=crack_speed, incubation_time=incubation_time, criterion=criterion, rod_model=rod_model,
+        duration=duration,
         material=material, length=length, radius=radius, density=density, youngs_modulus=youngs_modulus,
         poisson_ratio=poisson_ratio, twist_damping=twist_damping), load_config(config))
     if settings["end-distance"] is not None and settings["critical-stress"] is not None:
@@ -80,7 +82,8 @@ def converge(
                                       critical_stress=None if replay else settings["critical-stress"],
                                       min_fragment_length=settings["min-fragment-length"], levels=ladder,
                                       fracture_model=model_from(settings), criterion=settings["criterion"],
-                                      duration=settings["duration"], progress=level_progress(feedback, ladder))
+                                      duration=settings["duration"], rod_model=settings["rod-model"],
+                                      progress=level_progress(feedback, ladder))
         feedback.finish(f"converge done in {time.monotonic() - started:.1f} s")
     payload = report.summary()
     if out is not None:

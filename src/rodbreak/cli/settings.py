@@ -107,6 +107,7 @@ CONVERGE_SETTINGS = {
     "crack-speed": CASCADE_SETTINGS["crack-speed"],
     "incubation-time": CASCADE_SETTINGS["incubation-time"],
     "criterion": CASCADE_SETTINGS["criterion"],
+    "rod-model": CASCADE_SETTINGS["rod-model"],
     "duration": replace(CASCADE_SETTINGS["duration"], help=(
         "time limit of each level's cascade, e.g. 1ms; the levels compare the cracks within the "
         f"{CASCADE_SETTINGS['cascade-window'].shown} cascade window after the first")),

@@ -140,7 +140,8 @@ def converge_cascade(material, twist: float = 0.0, *, end_distance: float | None
 
     from ..solvers.cascade import check_run_size, min_fragment_length_of, predict, replay
     from ..model.fracture import fracture_model as make_model
-    from ..rods.der.resolution import ResolutionWarning, auto_elements, resolve
+    from ..rods.base import rod_model
+    from ..rods.der.resolution import ResolutionWarning, auto_elements
 
     if end_distance is not None and critical_stress is not None:
         raise ParameterError("give end_distance (replay) or critical_stress (predict), not both")
@@ -150,8 +151,9 @@ def converge_cascade(material, twist: float = 0.0, *, end_distance: float | None
         base = auto_elements(material, lam, model)
         levels = sorted({max(10, 2 * round(base / 8)), max(10, 2 * round(base / 4)), base, 2 * base})
 
+    rods = rod_model(options.get("rod_model"))
     for n in levels:  # every level planned before the first runs (resources.check_plan)
-        check_run_size(resolve(material, lam, n, None, model, warn=False), options, material, model, lam)
+        check_run_size(rods.resolve(material, lam, n, None, model, warn=False), options, material, model, lam)
 
     def experiment(n: int):
         with warnings.catch_warnings():
@@ -165,7 +167,7 @@ def converge_cascade(material, twist: float = 0.0, *, end_distance: float | None
     return converge(experiment, levels, progress=progress,
                     settings=dict(twist_rad=twist, end_distance_m=end_distance,
                                   critical_stress_pa=critical_stress, min_fragment_length_m=lam,
-                                  **model.summary(material)))
+                                  rod_model=rods.name, **model.summary(material)))
 
 
 def plot_convergence(report: ConvergenceReport):
