@@ -143,7 +143,8 @@ class RodModel(ABC):
     """A rod model: its state schema and samples, its compiled kernels, and what the solvers ask of it.
 
     The compiled kernels (kernels()) bind the names the loop template leaves free (see
-    solvers.loop_template): prepare, advance, record_sample, state_is_bad, force_buffers and
+    solvers.loop_template): prepare, advance, state_is_bad, force_buffers, kinetic_energy,
+    joint_curvatures, joint_measures and
     joint_measures_at; compiled() is the model's loop built from them (solvers.compiled.build).
     """
 

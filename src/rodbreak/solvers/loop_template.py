@@ -22,7 +22,7 @@ import math
 import numpy as np
 from numba import prange
 
-from ..rods.layout import STATUS_OK, STATUS_OPENED, STATUS_STOPPED
+from ..rods.layout import N_ENERGY, STATUS_OK, STATUS_OPENED, STATUS_STOPPED
 
 NO_FRACTURE = -1
 COH_END_STEP = 1
@@ -33,8 +33,11 @@ COH_END_STEP = 1
 prepare = None
 #: advance(geo, inr, const, bc, op, dt, time_next, force, torque, energy): one step
 advance = None
-#: record_sample(k, time, geo, inr, bc, energy, hist): sample k of the history
-record_sample = None
+#: kinetic_energy(inr, energy): translational and rotational kinetic energy into their slots
+kinetic_energy = None
+#: joint_curvatures(geo, curvature), joint_measures(geo, bc, curvature, twist_density): the
+#: curvature [1/m] (and twist density [rad/m]) at every vertex, zero where undefined
+joint_curvatures = joint_measures = None
 #: state_is_bad(geo) -> status: STATUS_OK unless the state is non-finite or blew up
 state_is_bad = None
 #: force_buffers(geo) -> (force, torque): zeroed arrays of the model's generalised forces
@@ -132,6 +135,25 @@ def find_fracture_averaged(rule, geo, step):
     return best, best_stress
 
 
+def record_sample(k, time, geo, inr, bc, energy, hist):
+    """Store sample k of the history (time, positions, twist, curvature, twist density, energies;
+    time and curvature only where hist.full is False)."""
+    hist.times[k] = time
+    if not hist.full:
+        joint_curvatures(geo, hist.curvature[k])
+        return
+    kinetic_energy(inr, energy)
+    x, theta = geo.x, geo.theta
+    for i in range(x.shape[0]):
+        for c in range(3):
+            hist.positions[k, i, c] = x[i, c]
+    for j in range(theta.shape[0]):
+        hist.twist[k, j] = theta[j]
+    joint_measures(geo, bc, hist.curvature[k], hist.twist_density[k])
+    for c in range(N_ENERGY):
+        hist.energies[k, c] = energy[c]
+
+
 def integrate(geo, inr, const, bc, rule, op, hist, clk, energy):
     """Steps clk.step0+1 .. clk.n_steps, with the fracture rule checked before every step if rule.on.
 
@@ -200,6 +222,7 @@ COMPILED = {
     "stress_squared": (False, {"inline": "always"}),
     "no_criterion": (False, {"inline": "always"}),
     "stress_array": (True, {}),
+    "record_sample": (False, {}),
     "find_fracture": (True, {}),
     "find_fracture_averaged": (True, {}),
     "integrate": (True, {}),

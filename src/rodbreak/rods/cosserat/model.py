@@ -62,7 +62,8 @@ class CosseratRodModel(RodModel):
 
     def kernels(self) -> dict[str, object]:
         """The loop template's names bound to kernels.loop and kernels.frames."""
-        return {"prepare": kernels.prepare, "advance": kernels.advance, "record_sample": kernels.record_sample,
+        return {"prepare": kernels.prepare, "advance": kernels.advance, "kinetic_energy": kernels.kinetic_energy,
+                "joint_curvatures": kernels.joint_curvatures, "joint_measures": kernels.joint_measures,
                 "state_is_bad": kernels.state_is_bad, "force_buffers": kernels.force_buffers,
                 "joint_measures_at": kernels.joint_measures_at}
 

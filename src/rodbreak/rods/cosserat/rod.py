@@ -12,7 +12,7 @@ from ...errors import ParameterError
 from ...model.material import Material
 from ..topology import RodTopology
 from ..der import kernels as der_kernels
-from ..der.rod import check_elements, normal_to, unit
+from ..der.rod import check_elements, transported_frames, unit
 from .state import STATE
 
 
@@ -56,23 +56,8 @@ class CosseratRod(RodTopology):
         """A rod through the given nodes (M, 3), rest lengths L / (M - 1), unsheared (d3 along each
         element); d1 by space-parallel transport from the first element's (the given normal made
         orthogonal to it), turned about d3 by twist (M-1,) [rad] if given (which the twist field starts at)."""
-        positions = np.array(positions, dtype=float)
-        if positions.ndim != 2 or positions.shape[1] != 3:
-            raise ParameterError(f"positions must have shape (M, 3), got {positions.shape}")
-        check_elements(positions.shape[0] - 1)
-        if not np.all(np.isfinite(positions)):
-            raise ParameterError("positions must be finite")
-        n_links = positions.shape[0] - 1
-        edges = np.diff(positions, axis=0)
-        lengths = np.linalg.norm(edges, axis=1)
-        if np.any(lengths <= 0.0):
-            raise ParameterError("positions must not repeat a node (zero-length element)")
-        tangents = edges / lengths[:, None]
-        d1 = np.empty((n_links, 3))
-        d1[0] = normal_to(tangents[0], unit(normal))
-        for j in range(1, n_links):
-            u = np.array(der_kernels.transport(*d1[j - 1], *tangents[j - 1], *tangents[j]))
-            d1[j] = normal_to(tangents[j], u)
+        positions, tangents, d1 = transported_frames(positions, normal)
+        n_links = tangents.shape[0]
         twist = np.zeros(n_links) if twist is None else np.array(twist, dtype=float).reshape(n_links)
         d2 = np.cross(tangents, d1)
         c, s = np.cos(twist)[:, None], np.sin(twist)[:, None]

@@ -25,7 +25,8 @@ class DiscreteElasticRod(RodModel):
         """The loop template's names bound to kernels.loop and kernels.frames."""
         from . import kernels
 
-        return {"prepare": kernels.prepare, "advance": kernels.verlet_step, "record_sample": kernels.record_sample,
+        return {"prepare": kernels.prepare, "advance": kernels.verlet_step, "kinetic_energy": kernels.kinetic_energy,
+                "joint_curvatures": kernels.joint_curvatures, "joint_measures": kernels.joint_measures,
                 "state_is_bad": kernels.state_is_bad, "force_buffers": kernels.force_buffers,
                 "joint_measures_at": kernels.joint_measures_at}
 

@@ -110,7 +110,8 @@ def parse_elements(n_elements) -> int | str:
 
 
 def resolve(material: Material, min_fragment_length: float, n_elements="auto", dt: float | None = None,
-            model: "str | FractureModel | None" = None, warn: bool = True, stacklevel: int = 3) -> Resolution:
+            model: "str | FractureModel | None" = None, warn: bool = True,
+            stacklevel: int = 3) -> Resolution:
     """The resolution of a cascade run: n_elements ('auto' or N) and dt (None: auto) for lambda [m].
 
     Warns (ResolutionWarning, one line, attributed stacklevel frames up: the caller's caller) when a

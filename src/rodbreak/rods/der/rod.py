@@ -87,23 +87,8 @@ class Rod(RodTopology):
                         normal=(0.0, 0.0, 1.0)) -> "Rod":
         """A rod through the given vertices (M, 3); rest lengths L / (M - 1); frames by space-parallel
         transport from the first edge, whose d1 is the given normal made orthogonal to it."""
-        positions = np.array(positions, dtype=float)
-        if positions.ndim != 2 or positions.shape[1] != 3:
-            raise ParameterError(f"positions must have shape (M, 3), got {positions.shape}")
-        check_elements(positions.shape[0] - 1)
-        if not np.all(np.isfinite(positions)):
-            raise ParameterError("positions must be finite")
-        n_links = positions.shape[0] - 1
-        edges = np.diff(positions, axis=0)
-        lengths = np.linalg.norm(edges, axis=1)
-        if np.any(lengths <= 0.0):
-            raise ParameterError("positions must not repeat a vertex (zero-length edge)")
-        tangents = edges / lengths[:, None]
-        d1 = np.empty((n_links, 3))
-        d1[0] = normal_to(tangents[0], unit(normal))
-        for j in range(1, n_links):
-            u = np.array(kernels.transport(*d1[j - 1], *tangents[j - 1], *tangents[j]))
-            d1[j] = normal_to(tangents[j], u)
+        positions, tangents, d1 = transported_frames(positions, normal)
+        n_links = tangents.shape[0]
         twist = np.zeros(n_links) if twist is None else np.array(twist, dtype=float).reshape(n_links)
         rod = cls(material=material, positions=positions, velocities=np.zeros_like(positions),
                   twist=twist, twist_rate=np.zeros(n_links), d1=d1, tangents=tangents,
@@ -173,6 +158,30 @@ class Rod(RodTopology):
         d2 = np.cross(self.tangents, self.d1)
         c, s = np.cos(self.twist)[:, None], np.sin(self.twist)[:, None]
         return c * self.d1 + s * d2, -s * self.d1 + c * d2
+
+
+def transported_frames(positions, normal=(0.0, 0.0, 1.0)
+                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(positions (M, 3), unit tangents (M-1, 3), d1 (M-1, 3)) of a centreline through the given
+    points, checked (ParameterError: shape, finite, no repeated point), d1 by space-parallel
+    transport from the first edge's, the given normal made orthogonal to it."""
+    positions = np.array(positions, dtype=float)
+    if positions.ndim != 2 or positions.shape[1] != 3:
+        raise ParameterError(f"positions must have shape (M, 3), got {positions.shape}")
+    check_elements(positions.shape[0] - 1)
+    if not np.all(np.isfinite(positions)):
+        raise ParameterError("positions must be finite")
+    edges = np.diff(positions, axis=0)
+    lengths = np.linalg.norm(edges, axis=1)
+    if np.any(lengths <= 0.0):
+        raise ParameterError("positions must not repeat a vertex (zero-length edge)")
+    tangents = edges / lengths[:, None]
+    d1 = np.empty_like(tangents)
+    d1[0] = normal_to(tangents[0], unit(normal))
+    for j in range(1, tangents.shape[0]):
+        u = np.array(kernels.transport(*d1[j - 1], *tangents[j - 1], *tangents[j]))
+        d1[j] = normal_to(tangents[j], u)
+    return positions, tangents, d1
 
 
 def check_elements(n_elements: int) -> int:

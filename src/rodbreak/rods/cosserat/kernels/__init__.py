@@ -15,11 +15,12 @@ HistoryBuffers and Clock are the discrete elastic rod's containers (rods.der.ker
 from .arrays import Constants, Geometry, Inertia, constants, geometry, inertia, shear_coefficient
 from .elastic import add_joint_couple, internal_forces
 from .fracture import cohesive_forces
-from .frames import joint_measures, joint_measures_at, rotation_log, update_geometry
-from .loop import (advance, constrain_rotations, force_buffers, kinetic_energy, prepare, record_sample, relax,
+from .frames import joint_curvatures, joint_measures, joint_measures_at, rotation_log, update_geometry
+from .loop import (advance, constrain_rotations, force_buffers, kinetic_energy, prepare, relax,
                    state_is_bad)
 
 __all__ = ["Constants", "Geometry", "Inertia", "constants", "geometry", "inertia", "shear_coefficient",
-           "add_joint_couple", "internal_forces", "cohesive_forces", "joint_measures", "joint_measures_at",
+           "add_joint_couple", "internal_forces", "cohesive_forces", "joint_curvatures", "joint_measures",
+           "joint_measures_at",
            "rotation_log", "update_geometry", "advance", "constrain_rotations", "force_buffers",
-           "kinetic_energy", "prepare", "record_sample", "relax", "state_is_bad"]
+           "kinetic_energy", "prepare", "relax", "state_is_bad"]

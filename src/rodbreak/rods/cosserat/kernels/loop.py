@@ -29,7 +29,7 @@ import numpy as np
 
 from .elastic import internal_forces
 from .fracture import cohesive_forces
-from .frames import cos_sin, held_rows, joint_curvatures, joint_measures, update_geometry
+from .frames import cos_sin, held_rows, update_geometry
 from ...der.kernels.loop import apply_constraints, constrain_velocities
 from ...jit import inner_kernel, kernel
 from ...layout import (E_DISSIPATED, E_KIN_ROT, E_KIN_TRANS, FAST, MAX_STRAIN, N_ENERGY, STATUS_BLOWUP,
@@ -207,30 +207,14 @@ def step_with_load(geo, inr, const, bc, op, dt, time_next, force, torque, energy
     energy[E_DISSIPATED] += lost * damped
 
 
+#: no dead loads (a constant of the compiled step: no array made per step)
+NO_LOADS = np.zeros((0, 3))
+
+
 @inner_kernel(fastmath=FAST)
 def advance(geo, inr, const, bc, op, dt, time_next, force, torque, energy):
     """One step of the loop (step_with_load without loads)."""
-    step_with_load(geo, inr, const, bc, op, dt, time_next, force, torque, energy, np.zeros((0, 3)))
-
-
-@inner_kernel()
-def record_sample(k, time, geo, inr, bc, energy, hist):
-    """Store sample k of the history (time, positions, twist, curvature, twist density, energies;
-    time and curvature only where hist.full is False)."""
-    hist.times[k] = time
-    if not hist.full:
-        joint_curvatures(geo, hist.curvature[k])
-        return
-    kinetic_energy(inr, energy)
-    x, theta = geo.x, geo.theta
-    for i in range(x.shape[0]):
-        for c in range(3):
-            hist.positions[k, i, c] = x[i, c]
-    for j in range(theta.shape[0]):
-        hist.twist[k, j] = theta[j]
-    joint_measures(geo, bc, hist.curvature[k], hist.twist_density[k])
-    for c in range(N_ENERGY):
-        hist.energies[k, c] = energy[c]
+    step_with_load(geo, inr, const, bc, op, dt, time_next, force, torque, energy, NO_LOADS)
 
 
 @inner_kernel()

@@ -11,7 +11,7 @@ state schema rods.der.state, and their builders), frames (tangents, transport, c
 density), elastic (each energy term with its gradient and Hessian), fracture (how an opening crack
 sheds its moments), loop (one step, the state on entry, a sample: the time loop itself is
 solvers.loop_template). rods.layout holds the shared constants and rods.jit says how kernels are
-compiled (cached on disk; an inner kernel, such as verlet_step, record_sample or cross3, is
+compiled (cached on disk; an inner kernel, such as verlet_step or cross3, is
 callable only from other kernels).
 """
 
@@ -22,12 +22,13 @@ from .elastic import (BANDWIDTH, DOF_PER_VERTEX, add_joint_moment, assemble_hess
                       eliminate_dofs, interleave, internal_forces)
 from .fracture import (COH_EB0, COH_END_STEP, COH_ET0, COH_LAST_Q, COH_LAST_SCALE, COH_START, COH_T0,
                        COH_VERTEX, COH_WORK, N_COH_REAL, cohesive_forces, release_scale)
-from .frames import (cross3, joint_curvature, joint_curvature_squared, joint_measures, joint_measures_at,
+from .frames import (cross3, joint_curvature, joint_curvature_squared, joint_curvatures, joint_measures,
+                     joint_measures_at,
                      joint_twist, joint_twist_density, signed_angle, stage_offset, stage_twist, transport,
                      update_frames, wrap_near)
 from ...layout import (E_BEND, E_DISSIPATED, E_KIN_ROT, E_KIN_TRANS, E_STRETCH, E_TWIST, FAST, MAX_STRAIN,
                        N_ENERGY, STATUS_BLOWUP, STATUS_NONFINITE, STATUS_OK, STATUS_OPENED, STATUS_STOPPED)
-from .loop import apply_constraints, force_buffers, kinetic_energy, prepare, record_sample, state_is_bad, verlet_step
+from .loop import apply_constraints, force_buffers, kinetic_energy, prepare, state_is_bad, verlet_step
 
 __all__ = ["Boundary", "Clock", "Constants", "FractureRule", "Geometry", "HistoryBuffers", "Inertia",
            "Openings", "boundary", "clock", "constants", "fracture_rule", "frames_of", "geometry",
@@ -36,9 +37,10 @@ __all__ = ["Boundary", "Clock", "Constants", "FractureRule", "Geometry", "Histor
            "deinterleave", "eliminate_dofs", "interleave", "internal_forces", "COH_EB0",
            "COH_END_STEP", "COH_ET0", "COH_LAST_Q", "COH_LAST_SCALE", "COH_START", "COH_T0",
            "COH_VERTEX", "COH_WORK", "N_COH_REAL", "cohesive_forces", "release_scale",
-           "cross3", "joint_curvature", "joint_curvature_squared", "joint_measures", "joint_measures_at", "joint_twist",
+           "cross3", "joint_curvature", "joint_curvature_squared", "joint_curvatures", "joint_measures",
+           "joint_measures_at", "joint_twist",
            "joint_twist_density", "signed_angle", "stage_offset", "stage_twist", "transport", "update_frames",
            "wrap_near", "E_BEND", "E_DISSIPATED", "E_KIN_ROT", "E_KIN_TRANS", "E_STRETCH",
            "E_TWIST", "FAST", "MAX_STRAIN", "N_ENERGY", "STATUS_BLOWUP", "STATUS_NONFINITE",
            "STATUS_OK", "STATUS_OPENED", "STATUS_STOPPED", "apply_constraints", "force_buffers",
-           "kinetic_energy", "prepare", "record_sample", "state_is_bad", "verlet_step"]
+           "kinetic_energy", "prepare", "state_is_bad", "verlet_step"]

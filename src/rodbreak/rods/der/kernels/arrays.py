@@ -184,7 +184,7 @@ def no_openings() -> Openings:
 def history_buffers(n_samples: int, n_vertices: int, full: bool = True) -> HistoryBuffers:
     """Zeroed buffers for n_samples samples of a rod of n_vertices (full = False: times and
     curvature only, for a run that needs no more, such as the companion run behind C)."""
-    from .loop import N_ENERGY
+    from ...layout import N_ENERGY
 
     rows = n_samples if full else 1
     return HistoryBuffers(np.zeros(n_samples), np.zeros((rows, n_vertices, 3)),

@@ -16,9 +16,9 @@ import numpy as np
 
 from .elastic import internal_forces
 from .fracture import cohesive_forces
-from .frames import joint_curvatures, joint_measures, update_frames
+from .frames import update_frames
 from ...jit import inner_kernel, kernel
-from ...layout import (E_DISSIPATED, E_KIN_ROT, E_KIN_TRANS, FAST, MAX_STRAIN, N_ENERGY, STATUS_BLOWUP,
+from ...layout import (E_DISSIPATED, E_KIN_ROT, E_KIN_TRANS, FAST, MAX_STRAIN, STATUS_BLOWUP,
                        STATUS_NONFINITE, STATUS_OK)
 
 
@@ -121,26 +121,6 @@ def verlet_step(geo, inr, const, bc, op, dt, time_next, force, torque, energy):
         damped += link_inertia[j] * omega[j] * omega[j]
         omega[j] *= decay
     energy[E_DISSIPATED] += lost * damped
-
-
-@inner_kernel()
-def record_sample(k, time, geo, inr, bc, energy, hist):
-    """Store sample k of the history (time, positions, twist, curvature, twist density, energies;
-    time and curvature only where hist.full is False)."""
-    hist.times[k] = time
-    if not hist.full:
-        joint_curvatures(geo, hist.curvature[k])
-        return
-    kinetic_energy(inr, energy)
-    x, theta = geo.x, geo.theta
-    for i in range(x.shape[0]):
-        for c in range(3):
-            hist.positions[k, i, c] = x[i, c]
-    for j in range(theta.shape[0]):
-        hist.twist[k, j] = theta[j]
-    joint_measures(geo, bc, hist.curvature[k], hist.twist_density[k])
-    for c in range(N_ENERGY):
-        hist.energies[k, c] = energy[c]
 
 
 @inner_kernel()
