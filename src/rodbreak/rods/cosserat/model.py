@@ -19,7 +19,6 @@ does not depend on the mesh.
 from __future__ import annotations
 
 import math
-import warnings
 from dataclasses import replace
 from pathlib import Path
 
@@ -89,31 +88,10 @@ class CosseratRodModel(RodModel):
         """The discrete elastic rod's mesh rule (resolution.auto_elements: the filter wavelength and
         lambda resolved); dt DT_SAFETY times this model's limit, at most 1 us (the paper model: 1 us
         where stable)."""
-        from ..der import resolution as res
-        from ...errors import ParameterError
-        from ...model.fracture import fracture_model as make_fracture_model
+        from ..der.resolution import resolve
 
-        model = make_fracture_model(fracture_model)
-        need = res.auto_elements(material, min_fragment_length, model)
-        chosen = res.parse_elements(n_elements)
-        n = need if chosen == "auto" else chosen
-        limit = self.stability_limit(material, n)
-        if dt is None:
-            step = (min(res.PAPER_TIME_STEP, res.DT_SAFETY * limit) if model.name != "paper" else
-                    (res.PAPER_TIME_STEP if res.PAPER_TIME_STEP <= limit else res.DT_SAFETY * limit))
-        else:
-            step = float(dt)
-            if not (math.isfinite(step) and step > 0.0):
-                raise ParameterError(f"dt must be > 0 s, got {dt!r}")
-            if step > limit:
-                raise ParameterError(f"dt must be <= {limit:.3g} s, the stability limit at {n} elements; got "
-                                     f"dt = {step:.3g} s (leave dt unset to have it chosen)")
-        per_lambda = min_fragment_length * n / material.length
-        if warn and chosen != "auto" and model.name != "paper" and n < need:
-            warnings.warn(f"n_elements={n} under-resolves the cascade: converged outcomes need >= {need} "
-                          f"(lambda spans {per_lambda:.1f} elements); use n_elements='auto'",
-                          res.ResolutionWarning, stacklevel=3)
-        return res.Resolution(n, step, need, float(per_lambda))
+        return resolve(material, min_fragment_length, n_elements, dt, fracture_model, warn, stacklevel=4,
+                       limit_of=self.stability_limit)
 
     def adopt(self, rod, boundary):
         """A discrete elastic rod's state as a Cosserat rod (CosseratRod.from_der: its shape, frames

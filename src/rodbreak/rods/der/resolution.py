@@ -20,6 +20,7 @@ with the mesh); its "auto" is the paper's own 50 elements and 1 us.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 import warnings
 from dataclasses import dataclass
 
@@ -68,9 +69,11 @@ def stability_limit(material: Material, n_elements: int) -> float:
     return material.stable_time_step(material.length / n_elements)
 
 
-def auto_time_step(material: Material, n_elements: int, model: FractureModel) -> float:
-    """DT_SAFETY times the stability limit, at most 1 us (the paper's 1 us for the paper model when stable)."""
-    limit = stability_limit(material, n_elements)
+def auto_time_step(material: Material, n_elements: int, model: FractureModel,
+                   limit_of: Callable[[Material, int], float] = stability_limit) -> float:
+    """DT_SAFETY times the stability limit (limit_of(material, N) [s]; default the Verlet limit of
+    the discrete elastic rod), at most 1 us (the paper's 1 us for the paper model when stable)."""
+    limit = limit_of(material, n_elements)
     return min(PAPER_TIME_STEP, DT_SAFETY * limit) if model.name != "paper" else (
         PAPER_TIME_STEP if PAPER_TIME_STEP <= limit else DT_SAFETY * limit)
 
@@ -110,9 +113,10 @@ def parse_elements(n_elements) -> int | str:
 
 
 def resolve(material: Material, min_fragment_length: float, n_elements="auto", dt: float | None = None,
-            model: "str | FractureModel | None" = None, warn: bool = True,
-            stacklevel: int = 3) -> Resolution:
-    """The resolution of a cascade run: n_elements ('auto' or N) and dt (None: auto) for lambda [m].
+            model: "str | FractureModel | None" = None, warn: bool = True, stacklevel: int = 3,
+            limit_of: Callable[[Material, int], float] = stability_limit) -> Resolution:
+    """The resolution of a cascade run: n_elements ('auto' or N) and dt (None: auto) for lambda [m];
+    limit_of(material, N) [s] is the rod model's stability limit (default the discrete elastic rod's).
 
     Warns (ResolutionWarning, one line, attributed stacklevel frames up: the caller's caller) when a
     chosen N is below the converged one for the dynamic model; ParameterError when a chosen dt is
@@ -122,9 +126,9 @@ def resolve(material: Material, min_fragment_length: float, n_elements="auto", d
     need = auto_elements(material, min_fragment_length, model)
     chosen = parse_elements(n_elements)
     n = need if chosen == "auto" else chosen
-    limit = stability_limit(material, n)
+    limit = limit_of(material, n)
     if dt is None:
-        step = auto_time_step(material, n, model)
+        step = auto_time_step(material, n, model, limit_of)
     else:
         step = float(dt)
         if not (math.isfinite(step) and step > 0.0):
@@ -136,7 +140,7 @@ def resolve(material: Material, min_fragment_length: float, n_elements="auto", d
     per_lambda = min_fragment_length * n / material.length
     if warn and chosen != "auto" and model.name != "paper" and n < need:
         warnings.warn(f"n_elements={n} under-resolves the cascade: converged outcomes need >= {need} "
-                      f"(lambda spans {per_lambda:.1f} edges); use n_elements='auto'",
+                      f"(lambda spans {per_lambda:.1f} elements); use n_elements='auto'",
                       ResolutionWarning, stacklevel=stacklevel)
     return Resolution(n, step, need, float(per_lambda))
 
